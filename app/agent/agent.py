@@ -195,7 +195,7 @@ class Agent:
             self.world_spec.require_approval if require_approval is None else require_approval
         )
         self.script = [ScriptEntry.model_validate(item) for item in spec.script]
-        options = dict(spec.options)
+        options = spec.options.as_dict()
         self.motivation_scale = float(options.get("motivation_scale", 1.0))
         self.engine_options = {k: v for k, v in options.items() if k not in AGENT_OPTIONS}
         self.commitment = float(options.get("commitment", 0.0) or 0.0)

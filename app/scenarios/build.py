@@ -40,7 +40,7 @@ def network_from_spec(
         [goal_from_spec(g) for g in spec.goals],
         strategy=strategy or spec.strategy,
         params=spec.params.to_parameters(),
-        options=spec.options,
+        options=spec.options.as_dict(),
         links=links,
         seed=spec.seed if seed is None else seed,
     )

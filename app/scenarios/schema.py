@@ -15,6 +15,11 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 
 from app.engine.network import Parameters
 from app.engine.vocabulary import LinkType, Strategy
+from app.scenarios.options import (
+    RECOMMENDED_STRATEGY,
+    OptionsSpec,
+    with_recommended_configuration,
+)
 
 _NAME = Field(min_length=1, max_length=200)
 
@@ -67,10 +72,14 @@ class ScenarioSpec(_Strict):
 
     name: str = _NAME
     description: str = ""
-    strategy: Strategy = Strategy.MAES
+    strategy: Strategy = Field(
+        RECOMMENDED_STRATEGY,
+        description="omitted: the recommended strategy, params and options "
+        "(app.scenarios.options.RECOMMENDED_*) are used",
+    )
     params: ParamsSpec = Field(default_factory=ParamsSpec)
-    options: dict[str, Any] = Field(
-        default_factory=dict, description="strategy and selection options (see README)"
+    options: OptionsSpec = Field(
+        default_factory=OptionsSpec, description="strategy, selection and agent options"
     )
     state: list[str] = Field(default_factory=list, description="initially true propositions")
     goals: list[GoalSpec] = Field(default_factory=list)
@@ -89,6 +98,11 @@ class ScenarioSpec(_Strict):
     expected: dict[str, Any] | None = Field(
         None, description="documentation of what the scenario is expected to show"
     )
+
+    @model_validator(mode="before")
+    @classmethod
+    def _recommended_configuration(cls, data: Any) -> Any:
+        return with_recommended_configuration(data) if isinstance(data, dict) else data
 
     @field_validator("behaviours")
     @classmethod
