@@ -1,6 +1,6 @@
 """The `dbn` command line: run and inspect scenarios headless, print the schema.
 
-Subcommands: `run`, `spread`, `scenarios`, `schema` (and, from the other parts of the
+Subcommands: `run`, `spread`, `scenarios`, `schema`, `network` (and, from the other parts of the
 service, `sweep` and `serve`). Each subcommand is a `_cmd_*` function taking the parsed
 arguments and returning the exit status.
 """
@@ -77,6 +77,26 @@ def build_parser() -> argparse.ArgumentParser:
     scenarios = sub.add_parser("scenarios", help="list the built-in scenarios")
     scenarios.add_argument("--json", action="store_true")
     scenarios.set_defaults(func=_cmd_scenarios)
+
+    network = sub.add_parser(
+        "network", help="print a scenario's behaviour network (GraphML, node-link JSON, DOT)"
+    )
+    network.add_argument("scenario", help="built-in scenario name or path to a scenario JSON file")
+    network.add_argument(
+        "--format", choices=["graphml", "json", "dot"], default="json", help="default json"
+    )
+    network.add_argument("--seed", type=int, default=None, help="seed (default: the scenario's)")
+    network.add_argument(
+        "--ticks",
+        type=int,
+        default=0,
+        help="grid: the network after N ticks; closed world: energies after N spreading "
+        "iterations (default 0)",
+    )
+    network.add_argument(
+        "--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE"
+    )
+    network.set_defaults(func=_cmd_network)
 
     schema = sub.add_parser("schema", help="print the JSON Schema of scenario files")
     schema.set_defaults(func=_cmd_schema)
@@ -196,6 +216,16 @@ def _cmd_scenarios(args: argparse.Namespace) -> int:
         for r in rows:
             first_line = r["description"].split(". ")[0][:90]
             print(f"{r['name']:<{width}}  {r['kind']:<6}  {r['strategy']:<13}  {first_line}")
+    return 0
+
+
+def _cmd_network(args: argparse.Namespace) -> int:
+    from app.export import export, scenario_network
+
+    spec = _load(args)
+    seed = spec.seed if args.seed is None else args.seed
+    sys.stdout.write(export(scenario_network(spec, seed=seed, ticks=args.ticks), args.format))
+    sys.stdout.write("\n")
     return 0
 
 
