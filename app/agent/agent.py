@@ -170,6 +170,27 @@ class TickResult:
         }
 
 
+@dataclass(frozen=True)
+class Choice:
+    """A selection made outside the behaviour network (a learned policy, `app.gym`):
+    `behaviour` runs instead of the network's choice; None makes the robot wait."""
+
+    behaviour: str | None
+
+
+@dataclass
+class _TickStart:
+    """The first half of a tick (`Agent.prepare`): what was read and the decision state."""
+
+    now: int
+    changes: list[dict[str, Any]]
+    learned_goals: list[str]
+    learned_behaviours: list[str]
+    read: list[str]
+    rejected: list[TagRejection]
+    state: WorldState
+
+
 @dataclass
 class _Intention:
     """What the commitment extension remembers between ticks."""
@@ -230,6 +251,7 @@ class Agent:
         self.signature: tuple[tuple[str, ...], tuple[str, ...]] | None = None
         self.failures = 0
         self.hooks: list[Callable[[TickResult], None]] = []
+        self._started: _TickStart | None = None
 
     @classmethod
     def from_scenario(
@@ -240,18 +262,40 @@ class Agent:
 
     # --- the tick ----------------------------------------------------------------------
 
-    def tick(self) -> TickResult:
-        """Sense → read tags → update goals and behaviours → build → decide → act → record."""
+    def prepare(self) -> WorldState:
+        """Run the first half of the next tick now, once: sense, read tags, scripted user
+        actions, update goals. Returns the world state the tick's decision will be made in
+        (with `manager.network_behaviours()`, what a policy outside the network chooses
+        from, `app.gym`); the next `tick()` continues from here (take snapshots between
+        ticks, not between the two halves)."""
+        if self._started is None:
+            self._started = self._begin()
+        return self._started.state
+
+    def _begin(self) -> _TickStart:
         self.tick_count += 1
-        now = self.tick_count
         changes: list[dict[str, Any]] = self.pending
         self.pending = []
         sim = self.sim.state()
-
-        learned_goals, learned_behaviours, read, rejected = self._read_tags(sim, changes)
-        self._run_script(now, changes)
+        goals, behaviours, read, rejected = self._read_tags(sim, changes)
+        self._run_script(self.tick_count, changes)
         state = self.env.world_state(sim)
         changes += self._record(self.manager.complete_achieved(state), "robot")
+        return _TickStart(self.tick_count, changes, goals, behaviours, read, rejected, state)
+
+    def tick(self, choice: Choice | None = None) -> TickResult:
+        """Sense → read tags → update goals and behaviours → build → decide → act → record.
+
+        With a `choice` (a policy outside the network, `app.gym`) the decision is that
+        behaviour instead of the network's, and no energy is spread: it runs if it is in
+        the network and executable in the decision state, else nothing runs (the robot
+        waits) and the tick's message says why.
+        """
+        start = self._started if self._started is not None else self._begin()
+        self._started = None
+        now, changes, state = start.now, start.changes, start.state
+        learned_goals, learned_behaviours = start.learned_goals, start.learned_behaviours
+        read, rejected = start.read, start.rejected
 
         behaviours = self.manager.network_behaviours()
         goals = self.manager.network_goals(state, self.motivation_scale)
@@ -271,12 +315,17 @@ class Agent:
         names = {b.name for b in behaviours}
         network.activation = {k: v for k, v in self.activation.items() if k in names}
         network.rng = self.rng
-        committed = self._committed(behaviours, state)
-        decision = network.decide(state, committed=committed)
-        self.activation = dict(network.activation)
-        self.energies = dict(decision.energies)
+        refused = ""
+        if choice is None:
+            committed = self._committed(behaviours, state)
+            decision = network.decide(state, committed=committed)
+            self.activation = dict(network.activation)
+            self.energies = dict(decision.energies)
+        else:
+            decision, refused = self._chosen(choice, behaviours, state)
 
         result, action, message = self._act(decision)
+        message = message or refused
         after = self.env.world_state(result.state)
         changes += self._record(self.manager.complete_achieved(after), "robot")
         self._remember(decision, result, action)
@@ -372,6 +421,26 @@ class Agent:
             and b.is_executable(state)
             and b.pre_keys & done.add_keys
         ]
+
+    def _chosen(
+        self, choice: Choice, behaviours: list[Behaviour], state: WorldState
+    ) -> tuple[Decision, str]:
+        """The decision a policy outside the network made, and why it was refused if it was."""
+        executable = frozenset(b.name for b in behaviours if b.is_executable(state))
+        selected, refused = choice.behaviour, ""
+        if selected is not None and selected not in executable:
+            known = selected in {b.name for b in behaviours}
+            why = "is not executable now" if known else "is not in the network"
+            selected, refused = None, f"chosen behaviour {selected!r} {why}"
+        decision = Decision(
+            selected=selected,
+            energies={},
+            links=(),
+            executable=executable,
+            threshold=0.0,
+            iterations=0,
+        )
+        return decision, refused
 
     def _known(self, name: str) -> Behaviour | None:
         record = self.manager.behaviours.get(name)
