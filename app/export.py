@@ -16,7 +16,7 @@ proposition); the writers serialise that graph:
 - **DOT** (pydot) names nodes ``n0, n1, …`` and writes the real name as the label,
   escaped, since names come from wireless tags (untrusted) and DOT gives meaning to
   keywords (``node``), ports (``a:b``) and quotes. Node kinds differ by shape and colour,
-  link types by colour and style (inhibiting links dashed), the palette of the GUI.
+  link types by colour, line style and arrowhead, the palette of the GUI.
 
 `scenario_network` builds the view of a scenario without a service (`dbn network`).
 """
@@ -60,13 +60,14 @@ NODE_STYLE: dict[str, dict[str, str]] = {
     "proposition": {"shape": "ellipse", "style": "filled", "fillcolor": "#d9d9d9"},
 }
 LINK_STYLE: dict[str, dict[str, str]] = {
-    "predecessor": {"color": "#1f77b4", "style": "solid"},
-    "successor": {"color": "#2ca02c", "style": "solid"},
-    "conflictor": {"color": "#d62728", "style": "dashed", "arrowhead": "tee"},
-    "environment": {"color": "#7f7f7f", "style": "dotted"},
-    "goal": {"color": "#ff7f0e", "style": "bold"},
-    "protected_goal": {"color": "#9467bd", "style": "dashed", "arrowhead": "tee"},
+    "predecessor": {"color": "#2f6fde", "style": "solid"},
+    "successor": {"color": "#27ae60", "style": "dashed"},
+    "conflictor": {"color": "#c0392b", "style": "solid", "arrowhead": "tee"},
+    "environment": {"color": "#95a5a6", "style": "dotted"},
+    "goal": {"color": "#e67e22", "style": "bold"},
+    "protected_goal": {"color": "#8e44ad", "style": "dashed", "arrowhead": "tee"},
 }
+"""The GUI's link palette (static/js/network.js); inhibiting links end in a bar (tee)."""
 
 
 def to_graph(view: Mapping[str, Any]) -> nx.MultiDiGraph:

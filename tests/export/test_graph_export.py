@@ -124,12 +124,14 @@ def test_dot_when_parsed_by_pydot_then_every_node_and_link_with_its_style() -> N
         (labels[e.get_source()], labels[e.get_destination()], e.get("type").strip('"')): (
             e.get("color").strip('"'),
             e.get("style").strip('"'),
+            (e.get("arrowhead") or "normal").strip('"'),
         )
         for e in graph.get_edges()
     }
     assert len(styles) == 4
-    assert styles["Bake", "Mix", "conflictor"] == ("#d62728", "dashed")
-    assert styles["Bake", "Mix", "predecessor"] == ("#1f77b4", "solid")
+    assert styles["Bake", "Mix", "conflictor"] == ("#c0392b", "solid", "tee")
+    assert styles["Bake", "Mix", "predecessor"] == ("#2f6fde", "solid", "normal")
+    assert styles["Near Kitchen", "Mix", "environment"] == ("#95a5a6", "dotted", "normal")
     assert styles["Bake Cake", "Bake", "goal"][0] != styles["Bake", "Mix", "predecessor"][0]
     assert by_name["Bake Cake"].startswith("n")
 
