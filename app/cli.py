@@ -94,7 +94,12 @@ def build_parser() -> argparse.ArgumentParser:
         "iterations (default 0)",
     )
     network.add_argument(
-        "--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE"
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scenario field by dotted path (repeatable)",
     )
     network.set_defaults(func=_cmd_network)
 
