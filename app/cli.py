@@ -15,6 +15,7 @@ from typing import Any
 
 from pydantic import ValidationError
 
+from app import __version__
 from app.engine.vocabulary import Strategy
 from app.scenarios.loader import builtin_names, load_scenario
 from app.scenarios.schema import ScenarioSpec, json_schema
@@ -41,6 +42,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="dbn", description="Dynamic behaviour network service and experiments."
     )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
 
     run = sub.add_parser("run", help="run a scenario until its goals are achieved")

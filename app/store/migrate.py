@@ -1,19 +1,19 @@
 """Running the Alembic migrations, the only source of the schema.
 
-The migration scripts live in ``migrations/`` at the top of the repository (the editable
-install finds them next to the ``app`` package); ``alembic.ini`` there serves the
-``alembic`` command line, `upgrade` serves the service and the tests.
+The migration scripts live in ``migrations/`` at the top of the repository and inside the
+installed package (`app.resources`); ``alembic.ini`` there serves the ``alembic`` command
+line, `upgrade` serves the service and the tests.
 """
 
 from __future__ import annotations
-
-from pathlib import Path
 
 from alembic import command
 from alembic.config import Config
 from sqlalchemy import Engine
 
-MIGRATIONS = Path(__file__).resolve().parents[2] / "migrations"
+from app.resources import resource_dir
+
+MIGRATIONS = resource_dir("migrations")
 
 
 def alembic_config() -> Config:

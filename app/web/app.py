@@ -20,6 +20,7 @@ from fastapi import FastAPI
 from fastapi.exceptions import RequestValidationError
 from fastapi.staticfiles import StaticFiles
 
+from app import __version__
 from app.settings import Settings, get_settings
 from app.store.db import make_engine, make_sessionmaker
 from app.store.migrate import upgrade
@@ -71,7 +72,7 @@ def create_app(settings: Settings | None = None, *, agents: AgentFactory | None 
         title="dbn",
         summary="Dynamic behaviour network service (Peach 2019): a robot that learns goals "
         "and behaviours from wireless tags, steered from a web GUI.",
-        version="0.1.0",
+        version=__version__,
         lifespan=lifespan,
     )
     app.add_exception_handler(RequestValidationError, validation_error_handler)

@@ -1,6 +1,6 @@
 """The HTML pages of the GUI: goals, behaviour net, map and charts (issue 4, §3.5, §5.1.3).
 
-Each route renders one Jinja2 template from the top-level `templates/` folder; the pages
+Each route renders one Jinja2 template from the `templates/` folder (`app.resources`); the pages
 are static shells whose modules in `static/js/` fetch the JSON API and follow the SSE
 stream. The app factory mounts `STATIC_DIR` at ``/static`` (the templates link there).
 
@@ -11,16 +11,16 @@ carry a Content-Security-Policy that allows scripts from this origin only.
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Final
 
 from fastapi import APIRouter, Request
 from fastapi.responses import HTMLResponse
 from fastapi.templating import Jinja2Templates
 
-PROJECT_DIR: Final = Path(__file__).resolve().parents[3]
-TEMPLATES_DIR: Final = PROJECT_DIR / "templates"
-STATIC_DIR: Final = PROJECT_DIR / "static"
+from app.resources import resource_dir
+
+TEMPLATES_DIR: Final = resource_dir("templates")
+STATIC_DIR: Final = resource_dir("static")
 
 CONTENT_SECURITY_POLICY: Final = (
     "default-src 'self'; script-src 'self'; style-src 'self' 'unsafe-inline'; "
