@@ -1,8 +1,9 @@
 """The `dbn` command line: run and inspect scenarios headless, print the schema.
 
-Subcommands: `run`, `spread`, `scenarios`, `schema` (and, from the other parts of the
-service, `sweep` and `serve`). Each subcommand is a `_cmd_*` function taking the parsed
-arguments and returning the exit status.
+Subcommands: `run`, `spread`, `scenarios`, `schema`, `validate` (and, from the other parts
+of the service, `sweep` and `serve`). Each subcommand is a `_cmd_*` function taking the
+parsed arguments and returning the exit status: 0, 1 for a bad input file (the message
+names the file and the JSON path), 2 for a usage error.
 """
 
 from __future__ import annotations
@@ -17,8 +18,13 @@ from pydantic import ValidationError
 
 from app import __version__
 from app.engine.vocabulary import Strategy
-from app.scenarios.loader import builtin_names, load_scenario
+from app.scenarios.loader import ScenarioError, builtin_names, load_scenario
 from app.scenarios.schema import ScenarioSpec, json_schema
+
+EXIT_BAD_INPUT = 1
+"""Exit status for a scenario file that cannot be used (missing, not JSON, off-schema)."""
+EXIT_USAGE = 2
+"""Exit status for a command line that cannot be used (argparse's own, a bad --set)."""
 
 
 def _add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
@@ -82,6 +88,17 @@ def build_parser() -> argparse.ArgumentParser:
 
     schema = sub.add_parser("schema", help="print the JSON Schema of scenario files")
     schema.set_defaults(func=_cmd_schema)
+
+    check = sub.add_parser(
+        "validate", help="check scenario files: schema errors (exit 1) and likely mistakes"
+    )
+    check.add_argument("files", nargs="+", metavar="SCENARIO", help="built-in name or path")
+    check.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    check.add_argument("--json", action="store_true", help="print one JSON document")
+    check.add_argument(
+        "--strict", action="store_true", help="warnings count as errors for the exit status"
+    )
+    check.set_defaults(func=_cmd_validate)
 
     from app.web.serve import add_serve_parser
 
@@ -201,6 +218,23 @@ def _cmd_scenarios(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_validate(args: argparse.Namespace) -> int:
+    from app.validation import validate
+
+    reports = [validate(ref, args.overrides) for ref in args.files]
+    if args.json:
+        _print_json({"files": [r.as_dict() for r in reports]})
+    else:
+        for report in reports:
+            print(f"{report.ref}: {'ok' if report.ok else 'invalid'}")
+            for line in report.errors:
+                print(f"  error: {line}")
+            for line in report.warnings:
+                print(f"  warning: {line}")
+    failed = any(not r.ok or (args.strict and r.warnings) for r in reports)
+    return EXIT_BAD_INPUT if failed else 0
+
+
 def _cmd_schema(_args: argparse.Namespace) -> int:
     _print_json(json_schema())
     return 0
@@ -243,9 +277,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         status: int = args.func(args)
-    except (ValidationError, ValueError, FileNotFoundError) as exc:
+    except (ScenarioError, FileNotFoundError) as exc:
         print(f"dbn: error: {exc}", file=sys.stderr)
-        return 2
+        return EXIT_BAD_INPUT
+    except (ValidationError, ValueError) as exc:
+        print(f"dbn: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
     return status
 
 

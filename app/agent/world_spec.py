@@ -88,10 +88,8 @@ class WorldSpec(BaseModel):
         """The simulator's config: map parsed, objects matched to their markers."""
         markers = {o.marker for o in self.objects if o.marker}
         parsed = parse_map(self.map_text(), markers)
-        by_marker = {o.marker: o for o in self.objects if o.marker}
-        unused = sorted(set(parsed.markers) - set(by_marker))
-        if unused:
-            raise ValueError(f"the map marks objects {unused} that no object uses")
+        # Markers no object uses are plain floor (a copied map with fewer objects still
+        # runs); `dbn validate` warns about them.
         robot: Cell | None = self.robot or parsed.robot
         if robot is None:
             raise ValueError("the map has no robot (9 or R) and the world gives none")

@@ -3,6 +3,10 @@
 `apply_overrides` implements `--set KEY=VALUE`: KEY is a dotted path into the scenario
 document, VALUE is parsed as JSON when it can be (numbers, booleans, lists) and taken as
 a string otherwise; the result is validated again.
+
+Whatever is wrong with a scenario is raised as one `ScenarioError` naming the file (or
+built-in) and each problem at its JSON path (`goals.0.motivation: Input should be ...`),
+so the command line can tell a bad input file (exit 1) from a usage error (exit 2).
 """
 
 from __future__ import annotations
@@ -13,10 +17,35 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from pydantic import ValidationError
+
 from app.scenarios.schema import ScenarioSpec
 
 _BUILTIN = "builtin"
 MAX_SCENARIO_BYTES = 2_000_000
+
+
+class ScenarioError(ValueError):
+    """A scenario that cannot be used: where it came from and each problem at its JSON path."""
+
+    def __init__(self, ref: str, problems: list[tuple[str, str]]) -> None:
+        self.ref = ref
+        self.problems = problems
+        lines = [f"{path}: {message}" if path else message for path, message in problems]
+        super().__init__(f"{ref}: " + ("\n  ".join(["", *lines]) if len(lines) > 1 else lines[0]))
+
+    @classmethod
+    def from_validation(cls, ref: str, error: ValidationError, prefix: str = "") -> ScenarioError:
+        return cls(
+            ref,
+            [
+                (
+                    ".".join([prefix, *map(str, item["loc"])] if prefix else map(str, item["loc"])),
+                    item["msg"],
+                )
+                for item in error.errors()
+            ],
+        )
 
 
 def builtin_names() -> list[str]:
@@ -32,21 +61,51 @@ def load_document(ref: str) -> dict[str, Any]:
         text = resources.files("app.scenarios").joinpath(_BUILTIN, f"{ref}.json").read_text()
     elif path.is_file():
         if path.stat().st_size > MAX_SCENARIO_BYTES:
-            raise ValueError(f"{ref}: scenario file larger than {MAX_SCENARIO_BYTES} bytes")
-        text = path.read_text(encoding="utf-8")
+            raise ScenarioError(
+                ref, [("", f"scenario file larger than {MAX_SCENARIO_BYTES} bytes")]
+            )
+        try:
+            text = path.read_text(encoding="utf-8")
+        except UnicodeDecodeError as error:
+            raise ScenarioError(ref, [("", f"not UTF-8 text: {error}")]) from None
     else:
         raise FileNotFoundError(
             f"no built-in scenario or file named {ref!r}; built-ins: {', '.join(builtin_names())}"
         )
-    document = json.loads(text)
+    try:
+        document = json.loads(text)
+    except json.JSONDecodeError as error:
+        where = f"line {error.lineno} column {error.colno}"
+        raise ScenarioError(ref, [(where, f"not valid JSON: {error.msg}")]) from None
+    except RecursionError:
+        raise ScenarioError(ref, [("", "JSON nested too deeply")]) from None
     if not isinstance(document, dict):
-        raise ValueError(f"{ref}: a scenario must be a JSON object")
+        raise ScenarioError(ref, [("", "a scenario must be a JSON object")])
     return document
 
 
 def load_scenario(ref: str, overrides: Iterable[str] = ()) -> ScenarioSpec:
-    """Load, apply `--set` overrides, validate."""
-    return ScenarioSpec.model_validate(apply_overrides(load_document(ref), overrides))
+    """Load, apply `--set` overrides, validate; `ScenarioError` says what is wrong where."""
+    document = apply_overrides(load_document(ref), overrides)  # a bad --set is a usage error
+    try:
+        spec = ScenarioSpec.model_validate(document)
+    except ValidationError as error:
+        raise ScenarioError.from_validation(ref, error) from None
+    if spec.world is not None:
+        check_world(ref, spec.world)
+    return spec
+
+
+def check_world(ref: str, world: dict[str, Any]) -> None:
+    """The grid world must validate and its map must parse (at load, not at the first tick)."""
+    from app.agent.world_spec import WorldSpec  # the world's schema lives with the agent
+
+    try:
+        WorldSpec.model_validate(world).to_config()
+    except ValidationError as error:
+        raise ScenarioError.from_validation(ref, error, prefix="world") from None
+    except ValueError as error:
+        raise ScenarioError(ref, [("world", str(error))]) from None
 
 
 def apply_overrides(document: dict[str, Any], overrides: Iterable[str]) -> dict[str, Any]:

@@ -123,6 +123,53 @@ class ScenarioSpec(_Strict):
         return self
 
 
+ACTION_HELP = {
+    "explore": "one step towards the closest reachable unexplored area",
+    "go_to": "one step along the path planned on the memory map to a cell next to `target`",
+    "pick_up": "take the adjacent `target` into the robot's single hand",
+    "put_down": "put the held object (or `target`) on a free neighbouring cell",
+    "use": "use up `target` (held or adjacent); it leaves the world",
+    "wait": "stay; the behaviour's effects are its add and delete lists only",
+}
+
+
 def json_schema() -> dict[str, Any]:
-    """The published JSON Schema of a scenario file."""
-    return ScenarioSpec.model_json_schema()
+    """The published JSON Schema of a scenario file, with the grid world described.
+
+    `world` stays an open mapping in `ScenarioSpec` (the simulator validates it, and the
+    scenario layer does not import it), so its schema, its objects' wireless tags and every
+    action type the simulator understands are filled in here.
+    """
+    from app.agent.tags import WirelessTag
+    from app.agent.world_spec import WorldSpec
+    from app.sim.world import ActionType
+
+    schema = ScenarioSpec.model_json_schema()
+    defs: dict[str, Any] = schema.setdefault("$defs", {})
+    for model in (WorldSpec, WirelessTag):
+        part = model.model_json_schema(ref_template="#/$defs/{model}")
+        defs.update(part.pop("$defs", {}))
+        defs[model.__name__] = part
+    types = [t.value for t in ActionType]
+    defs["Action"] = {
+        "type": "object",
+        "description": "what the robot does when the behaviour is selected: "
+        + "; ".join(f"{t}: {ACTION_HELP.get(t, '')}" for t in types),
+        "properties": {"type": {"enum": types}, "target": {"type": "string"}},
+        "required": ["type"],
+        "additionalProperties": False,
+    }
+    defs["ObjectEntry"]["properties"]["tag"] = {
+        "description": "the object's wireless tag (figure 3-3), as JSON or as its text; "
+        "validated when the robot reads it",
+        "anyOf": [{"$ref": "#/$defs/WirelessTag"}, {"type": "string"}, {"type": "null"}],
+    }
+    schema["properties"]["world"] = {
+        "description": "grid world: map, objects and their wireless tags (grid scenarios)",
+        "anyOf": [{"$ref": "#/$defs/WorldSpec"}, {"type": "null"}],
+    }
+    for behaviour in ("BehaviourSpec", "TagBehaviour"):
+        defs[behaviour]["properties"]["action"] = {
+            "anyOf": [{"$ref": "#/$defs/Action"}, {"type": "null"}]
+        }
+    return schema

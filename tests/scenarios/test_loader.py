@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 from pydantic import ValidationError
 
-from app.scenarios.loader import apply_overrides, builtin_names, load_scenario
+from app.scenarios.loader import ScenarioError, apply_overrides, builtin_names, load_scenario
 from app.scenarios.schema import ScenarioSpec, json_schema
 
 SMALL = {
@@ -58,9 +58,15 @@ def test_apply_overrides_when_no_equals_sign_then_error() -> None:
         apply_overrides(SMALL, ["params.theta"])
 
 
-def test_load_scenario_when_override_breaks_schema_then_validation_error(tmp_path: Path) -> None:
-    with pytest.raises(ValidationError, match="motivation"):
-        load_scenario(write(tmp_path, SMALL), ["goals.0.motivation=-1"])
+def test_load_scenario_when_override_breaks_schema_then_error_names_file_and_path(
+    tmp_path: Path,
+) -> None:
+    path = write(tmp_path, SMALL)
+    with pytest.raises(ScenarioError) as error:
+        load_scenario(path, ["goals.0.motivation=-1"])
+    assert error.value.ref == path
+    assert error.value.problems[0][0] == "goals.0.motivation"
+    assert str(error.value).startswith(f"{path}: goals.0.motivation: ")
 
 
 def test_scenario_spec_when_unknown_key_then_rejected() -> None:

@@ -8,7 +8,7 @@ import pytest
 from pydantic import ValidationError
 
 from app.engine.vocabulary import LinkType, ResetPolicy, Strategy
-from app.scenarios.loader import load_scenario
+from app.scenarios.loader import ScenarioError, load_scenario
 from app.scenarios.options import (
     RECOMMENDED_OPTIONS,
     RECOMMENDED_PARAMS,
@@ -113,7 +113,7 @@ def test_builtins_when_best_configuration_then_it_is_the_default_and_thesis_ones
 
 
 def test_set_override_when_option_misspelt_then_load_fails_with_suggestion() -> None:
-    with pytest.raises(ValidationError, match="did you mean 'commitment'"):
+    with pytest.raises(ScenarioError, match="options: .*did you mean 'commitment'"):
         load_scenario("dbn-cake", ["options.comitment=1"])
     assert load_scenario("dbn-cake", ["options.commitment=0"]).options.commitment == 0
 

@@ -39,7 +39,7 @@ SCENARIO = {
     "description": "a scenario document for the scripted agent of the web tests",
     "goals": [{"name": "Explore", "motivation": 1.0}],
     "behaviours": [{"name": "Move to Unexplored", "add": ["Explored"]}],
-    "world": {"map": "scripted"},
+    "world": {"map": "fig-4-17"},
 }
 
 

@@ -98,7 +98,7 @@ def test_serve_when_started_stopped_and_started_again_then_url_printed_and_run_c
     assert db.exists()
 
 
-def test_serve_when_scenario_unknown_then_error_and_exit_status_2(tmp_path: Path) -> None:
+def test_serve_when_scenario_unknown_then_error_and_exit_status_1(tmp_path: Path) -> None:
     root = Path(__file__).resolve().parents[2]
     result = subprocess.run(
         [
@@ -119,5 +119,5 @@ def test_serve_when_scenario_unknown_then_error_and_exit_status_2(tmp_path: Path
         timeout=60,
         check=False,
     )
-    assert result.returncode == 2
+    assert result.returncode == 1  # a bad input file, not a usage error
     assert "no-such" in result.stderr

@@ -1,0 +1,160 @@
+"""`dbn validate`: a scenario checked against its schema, then read for likely mistakes.
+
+Errors make a scenario unusable (the loader's `ScenarioError`: not JSON, off-schema, a
+world whose map does not parse). Warnings are what loads but probably does not do what its
+author meant, found by reading the scenario and every tag in it the way the robot would:
+
+- an action whose target is no object of the world;
+- a behaviour that serves no goal: nothing it adds is a goal's condition or, through a
+  chain of preconditions, needed by a behaviour that serves one;
+- a precondition nothing can make true: not in the initial state, no tag's propositions,
+  no behaviour's add list and no sensed proposition of the world's objects (`X Found`,
+  `Near X`, `Have X`, `Hand Empty`, …, `app.sim.perception`);
+- map markers no object uses (those cells are plain floor);
+- a tag the wireless tag manager would reject, with its reason (a deliberately broken tag
+  is a valid experiment, so this is a warning).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from typing import Any
+
+from app.agent.tags import WirelessTagManager
+from app.agent.world_spec import WorldSpec
+from app.engine.model import normalise
+from app.scenarios.loader import ScenarioError, load_scenario
+from app.sim.grid import parse_map
+from app.sim.perception import sensed_vocabulary
+
+
+@dataclass(frozen=True)
+class _Behaviour:
+    name: str
+    where: str
+    preconditions: tuple[str, ...]
+    add: tuple[str, ...]
+    action: Any
+
+
+@dataclass
+class Report:
+    """What `dbn validate` found in one scenario."""
+
+    ref: str
+    errors: list[str] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+
+    @property
+    def ok(self) -> bool:
+        return not self.errors
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"file": self.ref, "ok": self.ok, "errors": self.errors, "warnings": self.warnings}
+
+
+def validate(ref: str, overrides: Iterable[str] = ()) -> Report:
+    """Load `ref` (errors) and read it for likely mistakes (warnings)."""
+    report = Report(ref)
+    try:
+        spec = load_scenario(ref, overrides)
+    except ScenarioError as error:
+        report.errors += [f"{p}: {m}" if p else m for p, m in error.problems]
+        return report
+    except FileNotFoundError as error:
+        report.errors.append(str(error))
+        return report
+    behaviours = [
+        _Behaviour(
+            b.name,
+            f"behaviours.{i}",
+            tuple(b.preconditions),
+            tuple(b.add),
+            b.action,
+        )
+        for i, b in enumerate(spec.behaviours)
+    ]
+    goals = [g.condition or g.name for g in spec.goals]
+    possible = set(spec.state)
+    objects: list[str] = []
+    if spec.world is not None:
+        world = WorldSpec.model_validate(spec.world)
+        objects = [o.name for o in world.objects] + [o.id for o in world.objects]
+        possible.update(sensed_vocabulary(o.name for o in world.objects))
+        report.warnings += _unused_markers(world)
+        tags = WirelessTagManager(world.max_tag_bytes)
+        for i, entry in enumerate(world.objects):
+            if entry.tag is None:
+                continue
+            tag, reason = tags.parse(entry.id, entry.tag)
+            where = f"world.objects.{i}.tag"
+            if tag is None:
+                report.warnings.append(f"{where}: the robot would reject this tag: {reason}")
+                continue
+            goals += [g.condition or g.name for g in tag.goals]
+            possible.update(tag.propositions)
+            behaviours += [
+                _Behaviour(
+                    b.name,
+                    f"{where}.behaviours.{j}",
+                    tuple(b.preconditions),
+                    tuple(b.add),
+                    b.action.model_dump(exclude_none=True) if b.action is not None else None,
+                )
+                for j, b in enumerate(tag.behaviours)
+            ]
+    if spec.links is None:
+        report.warnings += _serving_no_goal(behaviours, goals)
+        report.warnings += _never_true(behaviours, possible)
+    if spec.world is not None:
+        report.warnings += _missing_targets(behaviours, objects)
+    return report
+
+
+def _unused_markers(world: WorldSpec) -> list[str]:
+    used = {o.marker for o in world.objects if o.marker}
+    parsed = parse_map(world.map_text(), used)
+    unused = sorted(set(parsed.markers) - used)
+    return [f"world.map: marker {m!r} marks an object no object uses (plain floor)" for m in unused]
+
+
+def _serving_no_goal(behaviours: list[_Behaviour], goals: list[str]) -> list[str]:
+    """Behaviours outside the backward closure from the goals' conditions."""
+    needed = {normalise(g) for g in goals}
+    serving: set[str] = set()
+    changed = True
+    while changed:
+        changed = False
+        for b in behaviours:
+            if b.where not in serving and needed & {normalise(p) for p in b.add}:
+                serving.add(b.where)
+                needed |= {normalise(p) for p in b.preconditions}
+                changed = True
+    return [
+        f"{b.where}: behaviour {b.name!r} serves no goal (nothing it adds leads to one)"
+        for b in behaviours
+        if b.where not in serving
+    ]
+
+
+def _never_true(behaviours: list[_Behaviour], possible: set[str]) -> list[str]:
+    can_be_true = {normalise(p) for p in possible}
+    for b in behaviours:
+        can_be_true |= {normalise(p) for p in b.add}
+    return [
+        f"{b.where}: precondition {p!r} of {b.name!r} can never become true"
+        for b in behaviours
+        for p in b.preconditions
+        if normalise(p) not in can_be_true
+    ]
+
+
+def _missing_targets(behaviours: list[_Behaviour], objects: list[str]) -> list[str]:
+    known = {normalise(o) for o in objects}
+    out = []
+    for b in behaviours:
+        target = b.action.get("target") if isinstance(b.action, dict) else None
+        if isinstance(target, str) and normalise(target) not in known:
+            out.append(f"{b.where}.action: target {target!r} is no object of this world")
+    return out
