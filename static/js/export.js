@@ -1,8 +1,10 @@
-// Export buttons of the behaviour net page: the drawing as PNG (cy.png), SVG (the
-// vendored cytoscape-svg extension, cy.svg) and cytoscape's own JSON (cy.json), each
+// Export buttons of the behaviour net page: the drawing as PNG (cy.png), SVG
+// (svg_export.js, from the drawn graph) and cytoscape's own JSON (cy.json), each
 // downloaded as a file named after the tick shown. The cytoscape instance belongs to
 // network.js; it is looked up when a button is pressed (window.dbnGraph, which the page
 // module publishes, else the one cytoscape registers on its container).
+
+import { networkSvg } from "./svg_export.js";
 
 const message = document.getElementById("export-message");
 
@@ -33,8 +35,7 @@ function download(blob, name) {
 const EXPORTS = {
   "export-png": (cy) => [cy.png({ full: true, bg: "#ffffff", scale: 2, output: "blob" }), "png"],
   "export-svg": (cy) => {
-    if (typeof cy.svg !== "function") throw new Error("the SVG extension is not loaded");
-    const text = cy.svg({ full: true, bg: "#ffffff" });
+    const text = networkSvg(cy);
     return [new Blob([text], { type: "image/svg+xml" }), "svg"];
   },
   "export-json": (cy) => {

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 from typing import Any
+from xml.etree import ElementTree
 
 import pytest
 
@@ -50,7 +51,12 @@ def test_export_buttons_when_clicked_then_png_svg_and_json_of_the_drawn_network(
     assert png_name.startswith("dbn-network-tick-") and png_name.endswith(".png")
     assert png[:8] == b"\x89PNG\r\n\x1a\n"
     assert svg_name.endswith(".svg")
-    assert b"<svg" in svg[:400] and b"Bake" in svg
+    root = ElementTree.fromstring(svg)  # well-formed: every label was escaped
+    svg_ns = "{http://www.w3.org/2000/svg}"
+    shapes = [e for e in root if e.tag in (f"{svg_ns}rect", f"{svg_ns}ellipse")][1:]
+    assert len(shapes) == drawn  # the first rect is the background
+    assert "Bake" in "".join(root.itertext())
+    assert root.findall(f"{svg_ns}line")
     assert json_name.endswith(".json")
     assert len(json.loads(data)["elements"]["nodes"]) == drawn
     assert page.text_content("#export-message") == f"saved {json_name}"
