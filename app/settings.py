@@ -11,10 +11,32 @@ Tests build `Settings(...)` directly or clear the cache with
 
 from __future__ import annotations
 
+import ipaddress
 from functools import lru_cache
+from typing import Annotated, Final
 
-from pydantic import BaseModel, Field
-from pydantic_settings import BaseSettings, SettingsConfigDict
+from pydantic import BaseModel, Field, SecretStr, field_validator
+from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
+
+MIN_TICK_RATE: Final = 0.1
+"""Slowest tick rate (ticks per second) a setting or `PATCH /api/runner` may ask for."""
+MAX_TICK_RATE: Final = 1_000.0
+"""Fastest tick rate."""
+SQLITE_INT_MIN: Final = -(2**63)
+"""Smallest integer the store (SQLite's signed 64-bit INTEGER) can hold."""
+SQLITE_INT_MAX: Final = 2**63 - 1
+"""Largest integer the store can hold."""
+
+
+def is_loopback(host: str) -> bool:
+    """Whether `host` binds only this machine: 127.0.0.0/8, ::1 or ``localhost``."""
+    name = host.strip().strip("[]").lower()
+    if name == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(name).is_loopback
+    except ValueError:
+        return False
 
 
 class HistorySettings(BaseModel):
@@ -47,10 +69,19 @@ class Settings(BaseSettings):
     host: str = Field("127.0.0.1", description="address `dbn serve` listens on")
     port: int = Field(8000, ge=0, le=65_535, description="port `dbn serve` listens on")
     tick_rate: float = Field(
-        4.0, gt=0, le=1_000, allow_inf_nan=False, description="ticks per second"
+        4.0,
+        ge=MIN_TICK_RATE,
+        le=MAX_TICK_RATE,
+        allow_inf_nan=False,
+        description=f"ticks per second, {MIN_TICK_RATE} to {MAX_TICK_RATE:g}",
     )
     scenario: str = Field("dbn-cake", min_length=1, description="built-in name or JSON path")
-    seed: int = Field(0, description="seed of the run started when there is none to continue")
+    seed: int = Field(
+        0,
+        ge=SQLITE_INT_MIN,
+        le=SQLITE_INT_MAX,
+        description="seed of the run started when there is none to continue",
+    )
     require_approval: bool | None = Field(
         None,
         description="new goals wait for a person's approval (§3.4, figure 3-6); "
@@ -62,6 +93,46 @@ class Settings(BaseSettings):
         10.0, gt=0, description="seconds a single SSE send may take before the client is dropped"
     )
     history: HistorySettings = Field(default_factory=HistorySettings)
+    token: SecretStr | None = Field(
+        None,
+        min_length=16,
+        description="access token required on a non-loopback bind (`DBN_TOKEN`); unset: "
+        "one is generated at first start, kept (hashed) in the store and printed once",
+    )
+    allowed_hosts: Annotated[list[str], NoDecode] = Field(
+        default_factory=list,
+        description="Host header values served, comma-separated (`DBN_ALLOWED_HOSTS`); "
+        "empty: localhost, 127.0.0.1, ::1 and the bind host; '*' serves any",
+    )
+    max_body_bytes: int = Field(
+        65_536, ge=1_024, le=16_777_216, description="largest request body (413 beyond)"
+    )
+
+    @field_validator("allowed_hosts", mode="before")
+    @classmethod
+    def _split_hosts(cls, value: object) -> object:
+        if isinstance(value, str):
+            return [part.strip() for part in value.split(",") if part.strip()]
+        return value
+
+    @property
+    def open_access(self) -> bool:
+        """No token needed: the service listens on a loopback address only."""
+        return is_loopback(self.host)
+
+    def trusted_hosts(self) -> list[str]:
+        """The Host header names served (IPv6 literals in brackets, as in a Host header)."""
+        names = self.allowed_hosts or ["localhost", "127.0.0.1", "::1", self.host]
+        hosts: list[str] = []
+        for name in names:
+            host = name.strip().lower()
+            if ":" in host and not host.startswith("["):
+                host = f"[{host}]"
+            if host in ("0.0.0.0", "[::]"):
+                continue  # a wildcard bind is no name a browser sends
+            if host not in hosts:
+                hosts.append(host)
+        return hosts
 
 
 @lru_cache

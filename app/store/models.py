@@ -158,3 +158,17 @@ class TickRow(Base):
     y: Mapped[int | None] = mapped_column(Integer, nullable=True)
     goal_changes: Mapped[list[dict[str, Any]]] = mapped_column(JSON, default=list)
     created: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow)
+
+
+class AccessToken(Base):
+    """The service's generated access token, kept as its SHA-256 only (issue 8).
+
+    Used on a non-loopback bind when no ``DBN_TOKEN`` is set; the token itself is printed
+    once, when it is made, and never stored.
+    """
+
+    __tablename__ = "access_tokens"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    token_sha256: Mapped[str] = mapped_column(String(64))
+    created: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow)

@@ -7,18 +7,25 @@ source of the schema), builds the broadcaster and the runner, which continues th
 in the store or starts a new one, and starts the runner's loop task; on shutdown it
 stops the loop (waiting for a tick in progress), ends every SSE stream and disposes the
 engine. The lifespan's state is `ServiceState` on ``app.state.service``.
+
+Requests pass, outermost first: `SecurityHeaders` (headers on every response),
+``TrustedHostMiddleware`` (Host names of `Settings.trusted_hosts`, 400 otherwise) and
+`RequestGuard` (token, CSRF and body-size checks); see `app.web.security`. On a
+non-loopback bind the lifespan resolves the access token after the migrations (and
+hands a newly generated one, once, to `on_new_token`, which prints its login URL).
 """
 
 from __future__ import annotations
 
 import asyncio
 import logging
-from collections.abc import AsyncIterator
+from collections.abc import AsyncIterator, Callable
 from contextlib import asynccontextmanager
 
 from fastapi import FastAPI
 from fastapi.exceptions import RequestValidationError
 from fastapi.staticfiles import StaticFiles
+from starlette.middleware.trustedhost import TrustedHostMiddleware
 
 from app.settings import Settings, get_settings
 from app.store.db import make_engine, make_sessionmaker
@@ -26,16 +33,30 @@ from app.store.migrate import upgrade
 from app.web.broadcaster import Broadcaster
 from app.web.deps import ServiceState
 from app.web.errors import validation_error_handler
-from app.web.routes import pages
+from app.web.routes import docs, login, pages
 from app.web.routes.api import api_router
 from app.web.runner import AgentFactory, Runner
+from app.web.security import AccessGate, RequestGuard, SecurityHeaders, login_url, resolve_token
 
 logger = logging.getLogger(__name__)
 
 
-def create_app(settings: Settings | None = None, *, agents: AgentFactory | None = None) -> FastAPI:
-    """The service's app; `settings` default to `get_settings()`, `agents` to the real agent."""
+def create_app(
+    settings: Settings | None = None,
+    *,
+    agents: AgentFactory | None = None,
+    on_new_token: Callable[[str], None] | None = None,
+) -> FastAPI:
+    """The service's app; `settings` default to `get_settings()`, `agents` to the real
+    agent; `on_new_token` is handed a newly generated access token, once (default: its
+    login path goes to the log)."""
     settings = settings or get_settings()
+    gate = AccessGate(open=settings.open_access)
+
+    def log_token(token: str) -> None:
+        logger.warning("new access token; log in once at %s", login_url("/", token))
+
+    tell = on_new_token or log_token
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
@@ -43,6 +64,11 @@ def create_app(settings: Settings | None = None, *, agents: AgentFactory | None 
         try:
             await asyncio.to_thread(upgrade, engine)
             sessions = make_sessionmaker(engine)
+            if not gate.open:
+                token_sha256, new = await asyncio.to_thread(resolve_token, settings, sessions)
+                gate.configure(token_sha256)
+                if new:
+                    tell(new)
             broadcaster = Broadcaster(
                 replay=settings.history.replay_events, queue_size=settings.history.client_queue
             )
@@ -73,9 +99,19 @@ def create_app(settings: Settings | None = None, *, agents: AgentFactory | None 
         "and behaviours from wireless tags, steered from a web GUI.",
         version="0.1.0",
         lifespan=lifespan,
+        docs_url=None,
+        redoc_url=None,
+        swagger_ui_oauth2_redirect_url=None,
     )
+    app.state.access = gate
     app.add_exception_handler(RequestValidationError, validation_error_handler)
+    app.add_middleware(RequestGuard, gate=gate, max_body_bytes=settings.max_body_bytes)
+    hosts = settings.trusted_hosts()
+    app.add_middleware(TrustedHostMiddleware, allowed_hosts=hosts, www_redirect=False)
+    app.add_middleware(SecurityHeaders)
     app.include_router(api_router)
     app.include_router(pages.router)
+    app.include_router(login.router)
+    app.include_router(docs.router)
     app.mount("/static", StaticFiles(directory=pages.STATIC_DIR, check_dir=False), name="static")
     return app

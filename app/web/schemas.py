@@ -1,7 +1,10 @@
 """Request and response models of the REST API (they make `/openapi.json`).
 
 Requests forbid unknown fields, so a misspelt field is a 422 naming it. Motivations
-and tick rates must be finite numbers (``NaN``/``Infinity`` are rejected).
+and tick rates must be finite JSON numbers (``NaN``/``Infinity``, booleans and strings
+such as ``"0.5"`` are rejected: strict numbers); a tick rate lies in
+`MIN_TICK_RATE`..`MAX_TICK_RATE` (0.1 to 1000 per second); integers must fit the store's
+signed 64-bit range.
 """
 
 from __future__ import annotations
@@ -11,7 +14,7 @@ from typing import Any
 from pydantic import BaseModel, ConfigDict, Field
 
 from app.engine.vocabulary import GoalStatus
-from app.web.runner import MAX_TICK_RATE
+from app.settings import MAX_TICK_RATE, MIN_TICK_RATE, SQLITE_INT_MAX, SQLITE_INT_MIN
 
 
 class _Request(BaseModel):
@@ -31,7 +34,7 @@ class GoalOut(BaseModel):
 class GoalUpdate(_Request):
     """A new motivation for a goal; above 0 brings a cancelled goal back (§3.5)."""
 
-    motivation: float = Field(ge=0, le=1, allow_inf_nan=False)
+    motivation: float = Field(ge=0, le=1, allow_inf_nan=False, strict=True)
 
 
 class BehaviourOut(BaseModel):
@@ -61,14 +64,14 @@ class RunnerOut(BaseModel):
 class RunnerUpdate(_Request):
     """A new tick rate, in ticks per second."""
 
-    tick_rate: float = Field(gt=0, le=MAX_TICK_RATE, allow_inf_nan=False)
+    tick_rate: float = Field(ge=MIN_TICK_RATE, le=MAX_TICK_RATE, allow_inf_nan=False, strict=True)
 
 
 class ResetRequest(_Request):
     """Start a new run of a scenario with a seed."""
 
     scenario: str = Field(min_length=1, max_length=500)
-    seed: int = 0
+    seed: int = Field(0, ge=SQLITE_INT_MIN, le=SQLITE_INT_MAX, strict=True)
 
 
 class StepOut(BaseModel):

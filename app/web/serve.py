@@ -5,14 +5,22 @@ option not given leaves the setting as configured. ``--db`` takes an SQLAlchemy 
 plain file path (an SQLite file). The socket is bound before the URL is printed, so the
 printed port is the real one (also for ``--port 0``) and a port in use is reported as
 an error.
+
+The start-up line says which access mode is on (`app.web.security`): open on a loopback
+bind, a token otherwise; a bind on every interface (``0.0.0.0``/``::``) is warned about.
+``--new-token`` replaces the stored token (the old login URL stops working) and prints
+the new login URL. SIGTERM and Ctrl+C stop the service gracefully (the tick in progress
+finishes, streams end, the store is closed); it prints ``dbn: stopped`` and exits 0.
 """
 
 from __future__ import annotations
 
 import argparse
 import logging
+import signal
 import socket
 import sys
+from types import FrameType
 from typing import Any
 
 
@@ -30,6 +38,11 @@ def add_serve_parser(sub: Any) -> argparse.ArgumentParser:
         "--scenario", default=None, metavar="NAME|PATH", help="scenario (default dbn-cake)"
     )
     serve.add_argument("--seed", type=int, default=None, help="seed of a new run (default 0)")
+    serve.add_argument(
+        "--new-token",
+        action="store_true",
+        help="replace the stored access token and print the new login URL (non-loopback bind)",
+    )
     serve.set_defaults(func=cmd_serve)
     return serve
 
@@ -65,6 +78,48 @@ def gui_url(host: str, port: int) -> str:
     return f"http://{shown}:{port}/"
 
 
+def _startup_lines(settings: Any, url: str) -> list[str]:
+    from app.web.security import access_mode
+
+    lines = [f"dbn: GUI at {url}  (API docs at /docs; {access_mode(settings)})"]
+    if settings.host in ("0.0.0.0", "::"):
+        lines.append(
+            f"dbn: warning: listening on every interface ({settings.host}): other machines "
+            "can reach the service; they need the token, and the Host names they use must "
+            "be listed in DBN_ALLOWED_HOSTS"
+        )
+    return lines
+
+
+def _replace_token(settings: Any, url: str) -> None:
+    from app.store.db import make_engine, make_sessionmaker
+    from app.store.migrate import upgrade
+    from app.web.security import login_url, replace_token
+
+    engine = make_engine(settings.database_url)
+    try:
+        upgrade(engine)
+        token = replace_token(make_sessionmaker(engine))
+    finally:
+        engine.dispose()
+    print(
+        f"dbn: new access token (the old one no longer works); log in once at "
+        f"{login_url(url, token)}",
+        flush=True,
+    )
+
+
+class _Terminated:
+    """SIGTERM handler in force after uvicorn's own: uvicorn shuts down on SIGTERM, then
+    raises the signal again; this handler takes it, so the process exits normally."""
+
+    def __init__(self) -> None:
+        self.received = False
+
+    def __call__(self, signum: int, frame: FrameType | None) -> None:
+        self.received = True
+
+
 def cmd_serve(args: argparse.Namespace) -> int:
     """Validate the scenario, bind the socket, print the GUI URL and serve until stopped."""
     import uvicorn
@@ -84,20 +139,35 @@ def cmd_serve(args: argparse.Namespace) -> int:
         )
         return 2
     port = sock.getsockname()[1]
+    settings = settings.model_copy(update={"port": port})
+    url = gui_url(settings.host, port)
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
-    print(f"dbn: GUI at {gui_url(settings.host, port)}  (API docs at /docs)", flush=True)
+    for line in _startup_lines(settings, url):
+        print(line, flush=True)
+    if getattr(args, "new_token", False) and not settings.open_access:
+        _replace_token(settings, url)
+
+    def print_login(token: str) -> None:
+        from app.web.security import login_url
+
+        print(f"dbn: new access token; log in once at {login_url(url, token)}", flush=True)
+
     config = uvicorn.Config(
-        create_app(settings),
+        create_app(settings, on_new_token=print_login),
         log_level="info",
         timeout_graceful_shutdown=5,
         lifespan="on",
     )
+    terminated = _Terminated()
+    previous = signal.signal(signal.SIGTERM, terminated)
     try:
         uvicorn.Server(config).run(sockets=[sock])
     except KeyboardInterrupt:
         # uvicorn shuts down gracefully on Ctrl+C, then re-raises the signal it captured
         pass
     finally:
+        signal.signal(signal.SIGTERM, previous)
         sock.close()
-    print("dbn: stopped", flush=True)
+    how = " (SIGTERM)" if terminated.received else ""
+    print(f"dbn: stopped{how}", flush=True)
     return 0

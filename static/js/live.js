@@ -113,12 +113,17 @@ function describeDetail(detail) {
   return JSON.stringify(detail);
 }
 
-/** fetch a JSON API path; `body` is sent as JSON. Resolves to the parsed answer (or null). */
+const STATE_CHANGING = new Set(["POST", "PATCH", "PUT", "DELETE"]);
+
+/** fetch a JSON API path; `body` is sent as JSON. Resolves to the parsed answer (or null).
+ * A state-changing call always sends JSON (`{}` when there is no body): the server refuses
+ * anything else, which is what keeps other sites from changing the robot (issue 8). */
 export async function api(path, { method = "GET", body } = {}) {
-  const init = { method, headers: { Accept: "application/json" } };
-  if (body !== undefined) {
+  const verb = method.toUpperCase();
+  const init = { method: verb, headers: { Accept: "application/json" }, credentials: "same-origin" };
+  if (body !== undefined || STATE_CHANGING.has(verb)) {
     init.headers["Content-Type"] = "application/json";
-    init.body = JSON.stringify(body);
+    init.body = JSON.stringify(body === undefined ? {} : body);
   }
   const response = await fetch(path, init);
   const text = await response.text();

@@ -351,7 +351,9 @@ async def start_service() -> AsyncIterator[Callable[..., Any]]:
         app = create_app(settings, agents=agents)
         async with app.router.lifespan_context(app):
             transport = httpx.ASGITransport(app=app)
-            async with httpx.AsyncClient(transport=transport, base_url="http://test") as client:
+            async with httpx.AsyncClient(
+                transport=transport, base_url="http://127.0.0.1"
+            ) as client:
                 yield Service(app, client, agents)
 
     yield start

@@ -14,7 +14,7 @@ pytestmark = pytest.mark.anyio
 async def step(service: Any, times: int = 1) -> dict[str, Any]:
     body: dict[str, Any] = {}
     for _ in range(times):
-        response = await service.client.post(service.url("step"))
+        response = await service.client.post(service.url("step"), json={})
         assert response.status_code == 200, response.text
         body = response.json()
     return body
@@ -82,7 +82,7 @@ async def test_patch_goal_when_motivation_not_finite_then_422(service: Any, lite
 
 @pytest.mark.parametrize("command", ["approve_goal", "cancel_goal", "restart_goal"])
 async def test_goal_commands_when_id_unknown_then_404(service: Any, command: str) -> None:
-    response = await service.client.post(service.url(command, goal_id=999))
+    response = await service.client.post(service.url(command, goal_id=999), json={})
     assert response.status_code == 404
     assert "999" in response.json()["detail"]
 
@@ -99,7 +99,7 @@ async def test_cancel_when_goal_cancelled_then_behaviours_leave_network_and_moti
 ) -> None:
     await step(service, 3)
     cake = await goal_id(service, "Bake Cake")
-    response = await service.client.post(service.url("cancel_goal", goal_id=cake))
+    response = await service.client.post(service.url("cancel_goal", goal_id=cake), json={})
     assert response.json()["status"] == "cancelled"
     behaviours = (await service.client.get(service.url("list_behaviours"))).json()
     assert {b["name"]: b["in_network"] for b in behaviours} == {
@@ -119,14 +119,14 @@ async def test_restart_when_goal_completed_then_active_again(service: Any) -> No
     cake = await goal_id(service, "Bake Cake")
     goals = (await service.client.get(service.url("list_goals"))).json()
     assert next(g for g in goals if g["id"] == cake)["status"] == "completed"
-    response = await service.client.post(service.url("restart_goal", goal_id=cake))
+    response = await service.client.post(service.url("restart_goal", goal_id=cake), json={})
     assert response.status_code == 200
     assert response.json()["status"] == "active"
 
 
 async def test_approve_when_goal_not_new_then_409_with_reason(service: Any) -> None:
     explore = await goal_id(service, "Explore")
-    response = await service.client.post(service.url("approve_goal", goal_id=explore))
+    response = await service.client.post(service.url("approve_goal", goal_id=explore), json={})
     assert response.status_code == 409
     assert "not new" in response.json()["detail"]
 
@@ -139,7 +139,7 @@ async def test_approve_when_approval_required_then_new_goal_becomes_active(
         cake = await goal_id(service, "Bake Cake")
         goals = (await service.client.get(service.url("list_goals"))).json()
         assert next(g for g in goals if g["id"] == cake)["status"] == "new"
-        response = await service.client.post(service.url("approve_goal", goal_id=cake))
+        response = await service.client.post(service.url("approve_goal", goal_id=cake), json={})
         assert (response.status_code, response.json()["status"]) == (200, "active")
 
 
@@ -184,12 +184,12 @@ async def test_runner_when_paused_then_no_ticks_happen(service: Any) -> None:
 async def test_runner_when_resumed_then_ticks_then_pause_stops(service: Any) -> None:
     import anyio
 
-    response = await service.client.post(service.url("resume"))
+    response = await service.client.post(service.url("resume"), json={})
     assert response.json()["running"] is True
     with anyio.fail_after(5):
         while (await service.client.get(service.url("get_runner"))).json()["tick"] < 3:
             await anyio.sleep(0.02)
-    paused = (await service.client.post(service.url("pause"))).json()
+    paused = (await service.client.post(service.url("pause"), json={})).json()
     assert paused["running"] is False
     await anyio.sleep(0.1)
     assert (await service.client.get(service.url("get_runner"))).json()["tick"] == paused["tick"]

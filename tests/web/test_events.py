@@ -47,7 +47,7 @@ async def serving(
 
 async def step(client: httpx.AsyncClient, live: Any, times: int = 1) -> None:
     for _ in range(times):
-        assert (await client.post(live.url("step"))).status_code == 200
+        assert (await client.post(live.url("step"), json={})).status_code == 200
 
 
 async def test_events_when_client_connects_then_snapshot_first_then_client_count(
@@ -164,7 +164,7 @@ async def test_events_when_goal_changed_by_a_person_then_one_goal_event_only(
         async with stream(client, live, sse_reader) as events:
             await events.until(lambda f: f.event == "clients")
             explore = (await client.get(live.url("list_goals"))).json()[0]
-            await client.post(live.url("cancel_goal", goal_id=explore["id"]))
+            await client.post(live.url("cancel_goal", goal_id=explore["id"]), json={})
             await step(client, live, 2)
             frames = await events.collect(lambda f: f.data.get("tick") == 3)
         history = (await client.get(live.url("get_history"))).json()
@@ -206,10 +206,10 @@ async def test_events_when_runner_controlled_then_runner_events(
                 "scenario": frame.data["scenario"],
                 "seed": 0,
             }
-            await client.post(live.url("resume"))
+            await client.post(live.url("resume"), json={})
             frame = await events.until(lambda f: f.event == "runner")
             assert frame.data["running"] is True
-            await client.post(live.url("pause"))
+            await client.post(live.url("pause"), json={})
 
 
 async def test_events_when_reset_then_runner_and_snapshot_of_new_run(

@@ -24,7 +24,7 @@ async def real_service(settings: Settings) -> AsyncIterator[httpx.AsyncClient]:
     app = create_app(settings)
     async with app.router.lifespan_context(app):
         transport = httpx.ASGITransport(app=app)
-        async with httpx.AsyncClient(transport=transport, base_url="http://test") as client:
+        async with httpx.AsyncClient(transport=transport, base_url="http://127.0.0.1") as client:
             yield client
 
 
@@ -44,7 +44,7 @@ def real_settings(database_url: str) -> Callable[..., Settings]:
 
 async def step_until_discovered(client: httpx.AsyncClient, goal: str) -> dict[str, Any]:
     for _ in range(MAX_TICKS):
-        response = await client.post("/api/runner/step")
+        response = await client.post("/api/runner/step", json={})
         assert response.status_code == 200
         goals = {g["name"]: g for g in (await client.get("/api/goals")).json()}
         if goal in goals:
@@ -54,7 +54,7 @@ async def step_until_discovered(client: httpx.AsyncClient, goal: str) -> dict[st
 
 async def steps(client: httpx.AsyncClient, count: int) -> None:
     for _ in range(count):
-        assert (await client.post("/api/runner/step")).json()["tick"] is not None
+        assert (await client.post("/api/runner/step", json={})).json()["tick"] is not None
 
 
 async def test_real_agent_when_kitchen_tag_read_then_bake_cake_goal_tag_and_behaviours_stored(
@@ -129,6 +129,6 @@ async def test_real_agent_when_served_live_then_discovery_streams_as_goal_event(
                 frame = await events.until(
                     lambda f: f.event == "goal" and f.data["goal"]["name"] == "Bake Cake"
                 )
-                await client.post(live.url("pause"))
+                await client.post(live.url("pause"), json={})
     assert frame.data["change"] == "discovered"
     assert frame.data["goal"]["source"] == "kitchen"

@@ -11,7 +11,7 @@ pytestmark = pytest.mark.anyio
 
 async def step(service: Any, times: int = 1) -> None:
     for _ in range(times):
-        assert (await service.client.post(service.url("step"))).status_code == 200
+        assert (await service.client.post(service.url("step"), json={})).status_code == 200
 
 
 async def goals_by_name(service: Any) -> dict[str, dict[str, Any]]:

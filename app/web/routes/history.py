@@ -15,6 +15,7 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Query
 from fastapi.responses import StreamingResponse
 
+from app.settings import SQLITE_INT_MAX, SQLITE_INT_MIN
 from app.store import repository
 from app.store.models import TickRow
 from app.web.deps import RunnerDep, ServiceDep, SessionDep
@@ -41,9 +42,17 @@ def get_history(
     runner: RunnerDep,
     service: ServiceDep,
     session: SessionDep,
-    after: Annotated[int, Query(description="only ticks after this one")] = -1,
+    after: Annotated[
+        int,
+        Query(ge=SQLITE_INT_MIN, le=SQLITE_INT_MAX, description="only ticks after this one"),
+    ] = -1,
     limit: Annotated[
-        int, Query(ge=1, description="at most this many ticks (capped at history.page_limit)")
+        int,
+        Query(
+            ge=1,
+            le=SQLITE_INT_MAX,
+            description="at most this many ticks (capped at history.page_limit)",
+        ),
     ] = DEFAULT_LIMIT,
 ) -> list[dict[str, Any]]:
     """Ticks of the current run after `after`, oldest first."""
