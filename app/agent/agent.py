@@ -66,10 +66,10 @@ from app.agent.network_manager import (
     GoalChangeKind,
     behaviour_data,
 )
-from app.agent.tags import TagRejection, WirelessTagManager
+from app.agent.tags import TagRejection, WirelessTagManager, source_words
 from app.agent.world_spec import WorldSpec
 from app.engine.links import build_links
-from app.engine.model import Behaviour, WorldState
+from app.engine.model import Behaviour, WorldState, normalise
 from app.engine.network import BehaviourNetwork, Decision
 from app.engine.vocabulary import GoalStatus
 from app.scenarios.build import behaviour_from_spec
@@ -334,25 +334,43 @@ class Agent:
             read.append(obj)
             tag = reading.tag
             for g in tag.goals:
+                owner = self._defined_by(g.name, "goal", obj)
+                if owner is not None:
+                    rejected.append(TagRejection(obj, owner))
+                    continue
                 change = self.manager.add_goal(g.name, g.condition, g.motivation, source=obj)
                 if change is not None:
                     goals.append(g.name)
                     changes += self._record([change], "robot")
             for b in tag.behaviours:
-                behaviour = b.to_behaviour()
-                known = self.manager.behaviours.get(b.name)
-                if self.manager.add_behaviour(behaviour, obj):
+                owner = self._defined_by(b.name, "behaviour", obj)
+                if owner is not None:
+                    rejected.append(TagRejection(obj, owner))
+                elif self.manager.add_behaviour(b.to_behaviour(), obj):
                     behaviours.append(b.name)
-                elif known is not None and known.behaviour != behaviour:
-                    rejected.append(
-                        TagRejection(
-                            obj,
-                            f"behaviour {b.name!r} is known already (from "
-                            f"{known.source or 'the robot'}); kept the first",
-                        )
-                    )
             self.env.add_initial(tag.propositions)
         return goals, behaviours, read, rejected
+
+    def _defined_by(self, name: str, kind: str, obj: str) -> str | None:
+        """Why tag `obj` may not define this goal or behaviour, or None if it may.
+
+        Names are compared as propositions are (case folded, white space collapsed). A
+        tag defines nothing that another source (the scenario or another tag) defined
+        first, whatever it says: the first definition stays and the attempt is recorded
+        (issue 8: a tag read first can no longer quietly take over a name later). The
+        same tag read again is idempotent.
+        """
+        records: Mapping[str, Any] = (
+            self.manager.goals if kind == "goal" else self.manager.behaviours
+        )
+        key = normalise(name)
+        for known, record in records.items():
+            if normalise(known) == key and record.source != obj:
+                return (
+                    f"{kind} {known} already defined by {source_words(record.source)}; "
+                    "this tag's definition is ignored"
+                )
+        return None
 
     def _committed(self, behaviours: list[Behaviour], state: WorldState) -> list[str]:
         """The commitment extension's C(t) (module docstring); [] when it is off."""
@@ -529,7 +547,10 @@ class Agent:
             return raw
         if isinstance(raw, bytes):
             return raw.decode("utf-8", errors="replace")
-        return json.dumps(raw, separators=(",", ":"), ensure_ascii=False, default=str)
+        try:
+            return json.dumps(raw, separators=(",", ":"), ensure_ascii=False, default=str)
+        except (RecursionError, ValueError, TypeError):
+            return f"<tag data that cannot be written as JSON: {type(raw).__name__}>"
 
     def network(self) -> dict[str, Any]:
         """The network of the current world state: nodes (goal, behaviour, proposition), links."""

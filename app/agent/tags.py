@@ -18,21 +18,41 @@ one that is not JSON, not an object, or does not fit the schema; the reason is r
 in plain words and the robot goes on, treating the object as tag-less (table 3-1,
 "broken wireless tags"). Reading is idempotent: a tag read before (same object, same
 content) gives nothing new, and a rejected tag is reported once.
+
+Tags are hostile until proven otherwise (issue 8):
+
+- **Parsing.** Bytes must be UTF-8 and text must be JSON (no ``NaN``, no key twice in
+  one object); nesting deeper than `MAX_DEPTH` is measured *before* anything parses or
+  serialises the tag (a linear scan of the text, an iterative walk of data), so a 4 KB
+  tag nested 2 000 arrays deep is a recorded rejection, never a RecursionError. Every
+  parser of tag content goes through `WirelessTagManager.parse` (the omniscient planner
+  of `app.experiments.grid_run` too) or `load_tag_json`.
+- **Text.** Every string from a tag is NFKC-normalised with its white space collapsed;
+  one holding a control character (NUL, the ESC of ANSI sequences, line breaks), a bidi
+  control or another invisible format character is rejected, naming the code point.
+- **Look-alikes.** `name_warnings` flags a name that mixes scripts (a Cyrillic 'а' in
+  "Bаke Cake") or whose `skeleton` (NFKC, case folded, `CONFUSABLES` mapped) equals
+  that of another known name; ``GET /api/tags`` shows them per tag as ``warnings``.
+  Who may define a name is the agent's rule (`app.agent.agent`): a tag never redefines
+  a goal or behaviour that another source defined.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+import unicodedata
+from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import Any
+from functools import partial
+from typing import Annotated, Any, Final
 
 from pydantic import (
+    AfterValidator,
     BaseModel,
     ConfigDict,
     Field,
     ValidationError,
-    field_validator,
     model_validator,
 )
 
@@ -40,7 +60,45 @@ from app.engine.model import Behaviour
 from app.sim.world import Action
 
 DEFAULT_MAX_BYTES = 4096
-_TEXT = Field(min_length=1, max_length=100)
+MAX_DEPTH: Final = 16
+"""Deepest JSON nesting a tag may have (a real tag needs 4: tag, list, entry, action)."""
+_REFUSED_CATEGORIES: Final = frozenset({"Cc", "Cf", "Cs", "Co", "Cn", "Zl", "Zp"})
+"""Unicode categories refused in tag text: controls, format characters (bidi controls,
+zero-width characters), surrogates, private use, unassigned, line/paragraph separators."""
+
+
+class TagFormatError(ValueError):
+    """Tag content that cannot be read as a tag; the message is the recorded reason."""
+
+
+def clean_text(value: str, max_length: int = 100) -> str:
+    """`value` NFKC-normalised with white space collapsed; ValueError if it holds a control
+    or invisible format character, or grows past `max_length` characters."""
+    text = " ".join(unicodedata.normalize("NFKC", value).split())
+    for char in text:
+        if unicodedata.category(char) in _REFUSED_CATEGORIES:
+            name = unicodedata.name(char, "unnamed")
+            raise ValueError(
+                f"contains the control or invisible character U+{ord(char):04X} ({name})"
+            )
+    if not text:
+        raise ValueError("is empty")
+    if len(text) > max_length:
+        raise ValueError(f"has more than {max_length} characters")
+    return text
+
+
+Text = Annotated[
+    str, Field(min_length=1, max_length=100), AfterValidator(partial(clean_text, max_length=100))
+]
+"""Tag text (a name, condition, proposition or target): 1 to 100 clean characters."""
+ShortText = Annotated[
+    str, Field(min_length=1, max_length=64), AfterValidator(partial(clean_text, max_length=64))
+]
+"""An object id or kind: 1 to 64 clean characters."""
+ActionName = Annotated[
+    str, Field(min_length=1, max_length=20), AfterValidator(partial(clean_text, max_length=20))
+]
 _LIST: Any = Field(default_factory=list, max_length=32)
 
 
@@ -49,14 +107,14 @@ class _TagModel(BaseModel):
 
 
 class TagGoal(_TagModel):
-    name: str = _TEXT
-    condition: str | None = Field(None, min_length=1, max_length=100)
-    motivation: float = Field(1.0, ge=0, le=1, allow_inf_nan=False)
+    name: Text
+    condition: Text | None = None
+    motivation: float = Field(1.0, ge=0, le=1, allow_inf_nan=False, strict=True)
 
 
 class TagAction(_TagModel):
-    type: str = Field(min_length=1, max_length=20)
-    target: str | None = Field(None, min_length=1, max_length=100)
+    type: ActionName
+    target: Text | None = None
 
     @model_validator(mode="after")
     def _understood(self) -> TagAction:
@@ -68,19 +126,11 @@ class TagAction(_TagModel):
 
 
 class TagBehaviour(_TagModel):
-    name: str = _TEXT
-    preconditions: list[str] = _LIST
-    add: list[str] = _LIST
-    delete: list[str] = _LIST
+    name: Text
+    preconditions: list[Text] = _LIST
+    add: list[Text] = _LIST
+    delete: list[Text] = _LIST
     action: TagAction | None = None
-
-    @field_validator("preconditions", "add", "delete")
-    @classmethod
-    def _short_props(cls, value: list[str]) -> list[str]:
-        for p in value:
-            if not 1 <= len(p.strip()) <= 100:
-                raise ValueError("each proposition must have 1 to 100 characters")
-        return value
 
     def to_behaviour(self) -> Behaviour:
         """The engine's behaviour taught by this tag entry."""
@@ -96,17 +146,12 @@ class TagBehaviour(_TagModel):
 class WirelessTag(_TagModel):
     """The validated content of a wireless tag (figure 3-3)."""
 
-    id: str = Field(min_length=1, max_length=64)
-    kind: str = Field("object", min_length=1, max_length=64)
-    name: str | None = Field(None, min_length=1, max_length=100)
+    id: ShortText
+    kind: ShortText = "object"
+    name: Text | None = None
     goals: list[TagGoal] = Field(default_factory=list, max_length=8)
     behaviours: list[TagBehaviour] = Field(default_factory=list, max_length=32)
-    propositions: list[str] = _LIST
-
-    @field_validator("propositions")
-    @classmethod
-    def _short(cls, value: list[str]) -> list[str]:
-        return TagBehaviour._short_props(value)
+    propositions: list[Text] = _LIST
 
 
 @dataclass(frozen=True)
@@ -129,9 +174,89 @@ class TagReading:
     rejection: TagRejection | None = None
 
 
+def text_depth(text: str, limit: int = MAX_DEPTH) -> int:
+    """The deepest ``[``/``{`` nesting of JSON text, strings skipped; a linear scan that
+    stops as soon as the depth passes `limit` (returning limit + 1)."""
+    depth = deepest = 0
+    in_string = escaped = False
+    for char in text:
+        if in_string:
+            if escaped:
+                escaped = False
+            elif char == "\\":
+                escaped = True
+            elif char == '"':
+                in_string = False
+        elif char == '"':
+            in_string = True
+        elif char in "[{":
+            depth += 1
+            if depth > deepest:
+                deepest = depth
+                if deepest > limit:
+                    return deepest
+        elif char in "]}":
+            depth -= 1
+    return deepest
+
+
+def data_depth(value: Any, limit: int = MAX_DEPTH) -> int:
+    """The deepest list/dict nesting of Python data, walked without recursion; stops as
+    soon as the depth passes `limit` (returning limit + 1)."""
+    deepest = 0
+    stack: list[tuple[Any, int]] = [(value, 0)]
+    while stack:
+        item, depth = stack.pop()
+        if isinstance(item, dict | list | tuple):
+            depth += 1
+            if depth > deepest:
+                deepest = depth
+                if deepest > limit:
+                    return deepest
+            children = item.values() if isinstance(item, dict) else item
+            stack.extend((child, depth) for child in children)
+    return deepest
+
+
+def _no_constant(name: str) -> Any:
+    raise ValueError(f"{name} is not a JSON number")
+
+
+def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    keys = [k for k, _ in pairs]
+    if len(set(keys)) != len(keys):
+        twice = sorted({k for k in keys if keys.count(k) > 1})
+        raise ValueError(f"an object names {', '.join(repr(k) for k in twice[:3])} twice")
+    return dict(pairs)
+
+
+def load_tag_json(raw: str | bytes, max_depth: int = MAX_DEPTH) -> Any:
+    """Tag text (or UTF-8 bytes) as JSON data; `TagFormatError` with the reason otherwise.
+
+    Depth is measured before parsing, so no input can make the parser recurse deeply;
+    RecursionError and every decoding error still end as a `TagFormatError`.
+    """
+    if isinstance(raw, bytes):
+        try:
+            raw = raw.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise TagFormatError(
+                f"tag is not UTF-8 text: {exc.reason} at byte {exc.start}"
+            ) from None
+    depth = text_depth(raw, max_depth)
+    if depth > max_depth:
+        raise TagFormatError(f"tag nests more than {max_depth} levels deep")
+    try:
+        return json.loads(raw, parse_constant=_no_constant, object_pairs_hook=_unique_keys)
+    except (ValueError, RecursionError) as exc:
+        raise TagFormatError(f"tag is not valid JSON: {str(exc)[:200]}") from None
+
+
 def _digest(raw: Any) -> str:
     if isinstance(raw, str | bytes):
-        data = raw.encode() if isinstance(raw, str) else raw
+        data = raw.encode("utf-8", errors="surrogatepass") if isinstance(raw, str) else raw
+    elif data_depth(raw) > MAX_DEPTH:
+        data = b"too deep"
     else:
         data = json.dumps(raw, sort_keys=True, separators=(",", ":"), default=str).encode()
     return hashlib.sha256(data).hexdigest()[:16]
@@ -141,8 +266,96 @@ def _size(raw: Any) -> int:
     if isinstance(raw, bytes):
         return len(raw)
     if isinstance(raw, str):
-        return len(raw.encode())
+        return len(raw.encode("utf-8", errors="surrogatepass"))
     return len(json.dumps(raw, separators=(",", ":"), ensure_ascii=False, default=str).encode())
+
+
+CONFUSABLES: Final = {
+    # Cyrillic letters that look like Latin ones (after case folding)
+    "а": "a", "в": "b", "е": "e", "ё": "e", "к": "k", "м": "m", "н": "h", "о": "o",
+    "р": "p", "с": "c", "т": "t", "у": "y", "х": "x", "ѕ": "s", "і": "i", "ї": "i",
+    "ј": "j", "һ": "h", "ԁ": "d", "ԛ": "q", "ԝ": "w", "ӏ": "l", "ү": "y", "ɡ": "g",
+    # Greek
+    "α": "a", "β": "b", "ε": "e", "ζ": "z", "η": "h", "ι": "i", "κ": "k", "μ": "m",
+    "ν": "v", "ο": "o", "ρ": "p", "τ": "t", "υ": "u", "χ": "x", "γ": "y", "ϲ": "c",
+    # Latin and digits that pass for one another
+    "0": "o", "1": "l", "|": "l", "ı": "i", "ſ": "s",
+}  # fmt: skip
+"""Letters mapped to the Latin letter they pass for, for `skeleton` (our own short list
+of the common Latin/Cyrillic/Greek look-alikes, not Unicode's full confusables table)."""
+
+
+def skeleton(name: str) -> str:
+    """What a name looks like: NFKC, case folded, white space collapsed, `CONFUSABLES`
+    mapped, combining marks dropped, ``rn`` read as ``m``. Equal skeletons, different
+    names: a look-alike."""
+    text = " ".join(unicodedata.normalize("NFKC", name).casefold().split())
+    text = "".join(CONFUSABLES.get(c, c) for c in unicodedata.normalize("NFD", text))
+    text = "".join(c for c in text if not unicodedata.combining(c))
+    return text.replace("rn", "m")
+
+
+def scripts(name: str) -> list[str]:
+    """The scripts of the letters in `name` after NFKC (the first word of each letter's
+    Unicode name: LATIN, CYRILLIC, GREEK, ...), in order of first use."""
+    found: list[str] = []
+    for char in unicodedata.normalize("NFKC", name):
+        if unicodedata.category(char).startswith("L"):
+            script = unicodedata.name(char, "UNKNOWN").split(" ")[0]
+            if script not in found:
+                found.append(script)
+    return found
+
+
+@dataclass(frozen=True)
+class KnownName:
+    """A goal or behaviour name known to the robot and who defined it (None: the robot's
+    own scenario)."""
+
+    name: str
+    kind: str
+    source: str | None
+
+
+def source_words(source: str | None) -> str:
+    """Who defined a name, in words: 'tag kitchen' or 'the robot's own scenario'."""
+    return "the robot's own scenario" if source is None else f"tag {source}"
+
+
+def name_warnings(names: Iterable[str], known: Iterable[KnownName]) -> list[str]:
+    """Warnings about look-alike names: a name mixing scripts, or a name whose `skeleton`
+    equals that of a different known name."""
+    by_skeleton: dict[str, list[KnownName]] = {}
+    for entry in known:
+        by_skeleton.setdefault(skeleton(entry.name), []).append(entry)
+    warnings: list[str] = []
+    for name in dict.fromkeys(names):
+        mixed = scripts(name)
+        if len(mixed) > 1:
+            listed = " and ".join(s.title() for s in mixed)
+            warnings.append(f"{name!r} mixes {listed} letters")
+        for other in by_skeleton.get(skeleton(name), []):
+            if other.name != name:
+                warnings.append(
+                    f"{name!r} looks like the {other.kind} {other.name!r} "
+                    f"(defined by {source_words(other.source)})"
+                )
+    return warnings
+
+
+def tag_names(raw: Any) -> list[str]:
+    """The goal and behaviour names a tag's raw JSON data declares (strings only; [] for
+    anything that is not a tag object)."""
+    if not isinstance(raw, dict) or data_depth(raw) > MAX_DEPTH:
+        return []
+    names: list[str] = []
+    for key in ("goals", "behaviours"):
+        entries = raw.get(key)
+        if isinstance(entries, list):
+            for entry in entries[:64]:
+                if isinstance(entry, dict) and isinstance(entry.get("name"), str):
+                    names.append(entry["name"][:200])
+    return names
 
 
 def describe_errors(error: ValidationError, limit: int = 3) -> str:
@@ -186,18 +399,27 @@ class WirelessTagManager:
         return TagReading(object_id, tag)
 
     def parse(self, object_id: str, raw: Any) -> tuple[WirelessTag | None, str]:
-        """Validate raw tag content; (tag, "") or (None, the reason it was rejected)."""
+        """Validate raw tag content; (tag, "") or (None, the reason it was rejected).
+
+        Never raises for any content: depth is checked before the size is measured or
+        anything is parsed, and decoding, JSON and schema errors become reasons.
+        """
+        try:
+            return self._parse(object_id, raw)
+        except TagFormatError as exc:
+            return None, str(exc)
+        except (RecursionError, ValueError, TypeError) as exc:
+            return None, f"tag could not be read: {type(exc).__name__}"
+
+    def _parse(self, object_id: str, raw: Any) -> tuple[WirelessTag | None, str]:
+        if not isinstance(raw, str | bytes) and data_depth(raw) > MAX_DEPTH:
+            return None, f"tag nests more than {MAX_DEPTH} levels deep"
         size = _size(raw)
         if size > self.max_bytes:
             return None, (
                 f"tag is {size} bytes, more than the {self.max_bytes} bytes a tag may hold"
             )
-        data = raw
-        if isinstance(raw, str | bytes):
-            try:
-                data = json.loads(raw)
-            except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-                return None, f"tag is not valid JSON: {exc}"
+        data = load_tag_json(raw) if isinstance(raw, str | bytes) else raw
         if not isinstance(data, dict):
             return None, f"a tag must be a JSON object, not {type(data).__name__}"
         try:
@@ -206,10 +428,11 @@ class WirelessTagManager:
             return None, f"tag does not fit the tag format: {describe_errors(exc)}"
         if tag.id != object_id:
             return None, f"tag says it belongs to {tag.id!r}, but it is on {object_id!r}"
-        names = [b.name for b in tag.behaviours]
-        duplicates = sorted({n for n in names if names.count(n) > 1})
-        if duplicates:
-            return None, f"tag names behaviours twice: {', '.join(duplicates)}"
+        for kind, entries in (("goals", tag.goals), ("behaviours", tag.behaviours)):
+            names = [e.name for e in entries]
+            duplicates = sorted({n for n in names if names.count(n) > 1})
+            if duplicates:
+                return None, f"tag names {kind} twice: {', '.join(duplicates)}"
         return tag, ""
 
     # --- snapshots -----------------------------------------------------------------------

@@ -38,7 +38,10 @@ def load_document(ref: str) -> dict[str, Any]:
         raise FileNotFoundError(
             f"no built-in scenario or file named {ref!r}; built-ins: {', '.join(builtin_names())}"
         )
-    document = json.loads(text)
+    try:
+        document = json.loads(text)
+    except RecursionError:
+        raise ValueError(f"{ref}: the scenario nests too deeply to be read") from None
     if not isinstance(document, dict):
         raise ValueError(f"{ref}: a scenario must be a JSON object")
     return document

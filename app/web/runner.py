@@ -33,6 +33,7 @@ from typing import Any, Protocol
 from pydantic import BaseModel
 from sqlalchemy.orm import Session, sessionmaker
 
+from app.agent.tags import TagFormatError, load_tag_json
 from app.engine.vocabulary import GoalStatus
 from app.scenarios.loader import builtin_names, load_scenario
 from app.scenarios.schema import ScenarioSpec
@@ -198,8 +199,8 @@ def raw_tag(agent: AgentLike, object_id: str) -> Any:
     if text is None:
         return None
     try:
-        raw = jsonable(json.loads(text))
-    except ValueError:
+        raw = jsonable(load_tag_json(text))
+    except TagFormatError:  # not JSON, too deep, ...: kept as the text it is (issue 8)
         raw = text
     size = len(json.dumps(raw, default=str).encode())
     return {"truncated": True, "bytes": size} if size > MAX_RAW_TAG_BYTES else raw

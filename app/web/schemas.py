@@ -100,6 +100,11 @@ class TagOut(BaseModel):
     accepted: bool
     reason: str | None
     raw: Any
+    warnings: list[str] = Field(
+        default_factory=list,
+        description="look-alike names on the tag: mixed scripts, or a name that looks like "
+        "another known goal or behaviour (e.g. a Cyrillic 'а' in 'Bаke Cake')",
+    )
 
 
 class HealthOut(BaseModel):

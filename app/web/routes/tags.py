@@ -1,4 +1,8 @@
-"""Wireless tags the robot has read in the current run, accepted or rejected (table 3-1)."""
+"""Wireless tags the robot has read in the current run, accepted or rejected (table 3-1).
+
+Each tag carries ``warnings`` about look-alike names (`app.agent.tags.name_warnings`):
+its goal and behaviour names are compared with every goal and behaviour the run knows.
+"""
 
 from __future__ import annotations
 
@@ -6,6 +10,7 @@ from typing import Any
 
 from fastapi import APIRouter
 
+from app.agent.tags import KnownName, name_warnings, tag_names
 from app.store import repository
 from app.web.deps import RunnerDep, SessionDep
 from app.web.schemas import TagOut
@@ -15,7 +20,16 @@ router = APIRouter(prefix="/api/tags", tags=["tags"])
 
 @router.get("", response_model=list[TagOut])
 def list_tags(runner: RunnerDep, session: SessionDep) -> list[dict[str, Any]]:
-    """Every tag read, oldest first; a rejected tag carries its human-readable reason."""
+    """Every tag read, oldest first; a rejected tag carries its human-readable reason,
+    and any tag its look-alike ``warnings``."""
+    run_id = runner.run_id
+    known = [
+        KnownName(row.name, "goal", row.source_tag)
+        for row in repository.list_goals(session, run_id=run_id)
+    ] + [
+        KnownName(row.name, "behaviour", row.source_tag)
+        for row in repository.list_behaviours(session, run_id=run_id)
+    ]
     return [
         {
             "id": row.id,
@@ -24,6 +38,7 @@ def list_tags(runner: RunnerDep, session: SessionDep) -> list[dict[str, Any]]:
             "accepted": row.accepted,
             "reason": row.reason,
             "raw": row.raw,
+            "warnings": name_warnings(tag_names(row.raw), known),
         }
-        for row in repository.list_tags(session, run_id=runner.run_id)
+        for row in repository.list_tags(session, run_id=run_id)
     ]
