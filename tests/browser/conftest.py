@@ -85,7 +85,10 @@ class LiveServer:
         self.client = httpx.Client(timeout=10.0)
 
     def api(self, method: str, path: str, body: Any = None) -> Any:
-        """Call the JSON API; raise on an HTTP error status."""
+        """Call the JSON API; raise on an HTTP error status. A command without a body sends
+        ``{}``, as the GUI does (the service takes only JSON for changes)."""
+        if body is None and method.upper() != "GET":
+            body = {}
         response = self.client.request(method, self.url + path, json=body)
         response.raise_for_status()
         return response.json() if response.content else None
