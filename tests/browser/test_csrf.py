@@ -178,3 +178,22 @@ def test_docs_page_when_offline_then_swagger_ui_renders_from_vendored_files(
     context.close()
     assert outside == []
     assert not [p for p in problems if "Content Security Policy" in p or "Refused" in p]
+
+
+def test_docs_page_when_try_it_out_on_a_bodiless_command_then_it_is_accepted(
+    live_server: Any, browser: Any, scenarios: Any
+) -> None:
+    server = live_server(scenarios.kitchen(), tick_rate=5)
+    server.api("POST", "/api/runner/pause", {})
+    context = browser.new_context()
+    page = context.new_page()
+    page.goto(server.url + "/docs")
+    block = page.locator("#operations-runner-resume_api_runner_resume_post")
+    block.locator(".opblock-summary").click()
+    block.locator("button.try-out__btn").click()
+    with page.expect_response(lambda r: r.url.endswith("/api/runner/resume")) as answer:
+        block.locator("button.execute").click()
+    status = answer.value.status
+    context.close()
+    assert status == 200
+    assert server.api("GET", "/api/runner")["running"] is True

@@ -4,6 +4,8 @@ FastAPI's own docs page loads Swagger UI from a CDN (blank offline); this one se
 same page (`fastapi.openapi.docs.get_swagger_ui_html`) with local URLs. The page starts
 Swagger UI with one inline script, which the site-wide policy forbids; the page's own
 Content-Security-Policy allows exactly that script by a fresh nonce per response.
+"Try it out" on a bodiless command sends ``{}`` as JSON (`REQUEST_INTERCEPTOR`), as the
+service requires of every change.
 """
 
 from __future__ import annotations
@@ -19,6 +21,13 @@ from app.web.security import CONTENT_SECURITY_POLICY
 router = APIRouter(include_in_schema=False)
 
 VENDOR = "/static/vendor/swagger-ui"
+REQUEST_INTERCEPTOR = (
+    "requestInterceptor: (req) => {"
+    " const verb = String(req.method || 'GET').toUpperCase();"
+    " if (['POST', 'PATCH', 'PUT', 'DELETE'].includes(verb) && !req.body) {"
+    " req.headers['Content-Type'] = 'application/json'; req.body = '{}'; }"
+    " return req; },\n    presets: ["
+)
 
 
 @router.get("/docs", name="docs", response_class=HTMLResponse)
@@ -34,6 +43,7 @@ def docs(request: Request) -> HTMLResponse:
     )
     nonce = secrets.token_urlsafe(16)
     html = bytes(page.body).decode().replace("<script>", f'<script nonce="{nonce}">')
+    html = html.replace("presets: [", REQUEST_INTERCEPTOR, 1)
     policy = CONTENT_SECURITY_POLICY.replace(
         "script-src 'self'", f"script-src 'self' 'nonce-{nonce}'"
     )
