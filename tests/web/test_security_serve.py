@@ -9,8 +9,10 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
+
 from app.settings import Settings
-from app.web.serve import _startup_lines
+from app.web.serve import _replace_token, _startup_lines
 from tests.web.test_serve import get_json, read_url
 
 
@@ -55,3 +57,25 @@ def test_startup_line_when_every_interface_then_token_mode_and_warning() -> None
     assert "DBN_ALLOWED_HOSTS" in lines[1]
     assert "token required" in _startup_lines(Settings(host="192.0.2.10"), "x")[0]
     assert len(_startup_lines(Settings(host="192.0.2.10"), "x")) == 1
+
+
+def test_new_token_when_replaced_then_old_one_refused_and_new_login_url_printed(
+    database_url: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from app.store.db import make_engine, make_sessionmaker
+    from app.web.security import AccessGate, resolve_token
+
+    settings = Settings(host="0.0.0.0", database_url=database_url)
+    engine = make_engine(database_url)
+    try:
+        first_hash, first = resolve_token(settings, make_sessionmaker(engine))
+        _replace_token(settings, "http://127.0.0.1:8000/")
+        second_hash, again = resolve_token(settings, make_sessionmaker(engine))
+    finally:
+        engine.dispose()
+    printed = capsys.readouterr().out
+    token = printed.rsplit("/login?token=", 1)[1].strip()
+    assert first and not again and second_hash != first_hash
+    gate = AccessGate(open=False, token_sha256=second_hash)
+    assert gate.admits(token) and not gate.admits(first)
+    assert "http://127.0.0.1:8000/login?token=" in printed

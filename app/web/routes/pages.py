@@ -18,15 +18,12 @@ from fastapi import APIRouter, Request
 from fastapi.responses import HTMLResponse
 from fastapi.templating import Jinja2Templates
 
+from app.web.security import CONTENT_SECURITY_POLICY
+
 PROJECT_DIR: Final = Path(__file__).resolve().parents[3]
 TEMPLATES_DIR: Final = PROJECT_DIR / "templates"
 STATIC_DIR: Final = PROJECT_DIR / "static"
 
-CONTENT_SECURITY_POLICY: Final = (
-    "default-src 'self'; script-src 'self'; style-src 'self' 'unsafe-inline'; "
-    "img-src 'self' data:; connect-src 'self'; object-src 'none'; base-uri 'none'; "
-    "frame-ancestors 'none'; form-action 'self'"
-)
 
 NAVIGATION: Final = (
     ("/", "goals", "Goals"),
