@@ -99,6 +99,11 @@ class Settings(BaseSettings):
         description="access token required on a non-loopback bind (`DBN_TOKEN`); unset: "
         "one is generated at first start, kept (hashed) in the store and printed once",
     )
+    require_token: bool = Field(
+        False,
+        description="require the token on a loopback bind too (`DBN_REQUIRE_TOKEN`), e.g. "
+        "on a machine shared with other users, who can reach loopback",
+    )
     allowed_hosts: Annotated[list[str], NoDecode] = Field(
         default_factory=list,
         description="Host header values served, comma-separated (`DBN_ALLOWED_HOSTS`); "
@@ -117,8 +122,9 @@ class Settings(BaseSettings):
 
     @property
     def open_access(self) -> bool:
-        """No token needed: the service listens on a loopback address only."""
-        return is_loopback(self.host)
+        """No token needed: the service listens on a loopback address only (and
+        `require_token` is off)."""
+        return is_loopback(self.host) and not self.require_token
 
     def trusted_hosts(self) -> list[str]:
         """The Host header names served (IPv6 literals in brackets, as in a Host header)."""

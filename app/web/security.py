@@ -1,7 +1,8 @@
 """Who may use the service, and what a request must look like to change anything (issue 8).
 
 **Access.** On a loopback bind (127.0.0.0/8, ::1, ``localhost``) the service is open, as
-only this machine can reach it. On any other bind every request needs the access token,
+only this machine can reach it (``DBN_REQUIRE_TOKEN=true`` closes it too, for a machine
+shared with other users). On any other bind every request needs the access token,
 except `OPEN_PATHS`: ``Authorization: Bearer <token>`` (REST clients) or the HttpOnly,
 ``SameSite=Strict`` cookie that ``GET /login?token=<token>`` sets before redirecting to
 ``/`` (the GUI, its event stream included). The token is ``DBN_TOKEN`` when set, else one

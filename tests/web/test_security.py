@@ -249,6 +249,7 @@ def test_settings_when_allowed_hosts_from_environment_then_split_on_commas(
     assert not settings.open_access
     assert Settings(host="127.5.6.7").open_access and Settings(host="::1").open_access
     assert Settings(host="localhost").open_access
+    assert not Settings(host="127.0.0.1", require_token=True).open_access
 
 
 # --- headers ------------------------------------------------------------------------
