@@ -4,7 +4,9 @@ The app's own OpenAPI schema drives schemathesis' Hypothesis strategies, valid
 (positive) and invalid (negative) requests, `EXAMPLES` derandomised ones per operation
 and mode. They are drawn first, then sent in-process (httpx's ASGI transport) to the
 app with its lifespan running on a real SQLite file and the real agent (`dbn-cake`).
-The endless event stream is left out. Bounded: the whole run takes seconds.
+A command schemathesis sends without a body gets ``Content-Type: application/json``, as
+the GUI sends it (else it would only ever meet the 415 of `app.web.security`). The
+endless event stream is left out. Bounded: the whole run takes seconds.
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ from app.web.app import create_app
 
 pytestmark = pytest.mark.anyio
 
-EXAMPLES = 12
+EXAMPLES = 25
 """Generated requests per operation and mode."""
 SKIPPED = {("GET", "/api/events")}
 """Endless streams."""
@@ -47,6 +49,11 @@ def _requests(operation: Any, mode: GenerationMode) -> list[dict[str, Any]]:
         kwargs.pop("cookies", None)
         if "data" in kwargs and isinstance(kwargs["data"], bytes | str):
             kwargs["content"] = kwargs.pop("data")
+        headers = kwargs.setdefault("headers", {})
+        if kwargs["method"].upper() != "GET" and not any(
+            k.lower() == "content-type" for k in headers
+        ):
+            headers["Content-Type"] = "application/json"  # as the GUI sends a bodiless command
         drawn.append(kwargs)
 
     try:
