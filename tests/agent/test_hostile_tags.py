@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import copy
 import json
+import unicodedata
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 from pathlib import Path
@@ -28,6 +29,7 @@ from app.agent.tags import (
     MAX_DEPTH,
     KnownName,
     WirelessTagManager,
+    clean_text,
     data_depth,
     load_tag_json,
     name_warnings,
@@ -368,3 +370,32 @@ async def test_service_when_hostile_tags_read_then_api_tags_shows_reasons_and_wa
         "looks like the goal 'Bake Cake' (defined by tag oven)" in w for w in look["warnings"]
     )
     assert by_object["oven"]["accepted"] and by_object["oven"]["warnings"]
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.text(max_size=120))
+def test_clean_text_when_any_text_then_clean_idempotent_or_refused(text: str) -> None:
+    try:
+        cleaned = clean_text(text, max_length=1_000)
+    except ValueError as error:
+        assert "character" in str(error) or "empty" in str(error)
+        return
+    assert clean_text(cleaned, max_length=1_000) == cleaned
+    assert cleaned == " ".join(cleaned.split())
+    assert all(unicodedata.category(c) not in {"Cc", "Cf", "Cs", "Co", "Cn"} for c in cleaned)
+
+
+LOOK_ALIKES = {"a": "\u0430", "e": "\u0435", "o": "\u043e", "p": "\u0440", "c": "\u0441"}
+"""Latin letters and the Cyrillic letters that pass for them."""
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.text(alphabet="abcdeopxyz BCDK", min_size=1, max_size=30))
+def test_skeleton_when_latin_letters_swapped_for_cyrillic_look_alikes_then_unchanged(
+    name: str,
+) -> None:
+    disguised = "".join(LOOK_ALIKES.get(c, c) for c in name)
+    assert skeleton(disguised) == skeleton(name) == skeleton(name.upper())
+    if disguised != name and name.strip():
+        warnings = name_warnings([disguised], [KnownName(name, "goal", "kitchen")])
+        assert any("looks like the goal" in w for w in warnings)
