@@ -33,9 +33,9 @@ async def client(database_url: str) -> AsyncIterator[httpx.AsyncClient]:  # noqa
     app = create_app(settings)
     async with app.router.lifespan_context(app):
         transport = httpx.ASGITransport(app=app)
-        async with httpx.AsyncClient(transport=transport, base_url="http://test") as http:
+        async with httpx.AsyncClient(transport=transport, base_url="http://127.0.0.1") as http:
             for _ in range(TICKS):
-                assert (await http.post("/api/runner/step")).status_code == 200
+                assert (await http.post("/api/runner/step", json={})).status_code == 200
             yield http
 
 
