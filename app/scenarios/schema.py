@@ -15,6 +15,7 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 
 from app.engine.network import Parameters
 from app.engine.vocabulary import LinkType, Strategy
+from app.sim.world import Action
 
 _NAME = Field(min_length=1, max_length=200)
 
@@ -52,8 +53,18 @@ class BehaviourSpec(_Strict):
     add: list[str] = Field(default_factory=list)
     delete: list[str] = Field(default_factory=list)
     action: dict[str, Any] | None = Field(
-        None, description='simulator action as data, e.g. {"type": "go_to", "target": "Eggs"}'
+        None,
+        description='simulator action as data, e.g. {"type": "go_to", "target": "Eggs"}, '
+        '{"type": "put_down"}',
     )
+
+    @field_validator("action")
+    @classmethod
+    def _understood(cls, value: dict[str, Any] | None) -> dict[str, Any] | None:
+        """The simulator must understand the action (type, target), as on a tag."""
+        if value is not None:
+            Action.from_data(value)
+        return value
 
 
 class LinkSpec(_Strict):

@@ -9,8 +9,10 @@ propositions) using the same rules as the simulator and the agent:
   derived exactly as `app.sim.perception` does (every object on the floor is found);
 - a `go_to` costs one tick per move: the planner jumps to each floor cell next to the
   target at its breadth-first distance (objects on the floor block movement);
-- every other action (pick up, use, wait) costs one tick; the behaviour's add and delete
-  lists change the internal propositions (sensed ones are decided by the world);
+- every other action (pick up, use, put down, wait) costs one tick; the behaviour's add
+  and delete lists change the internal propositions (sensed ones are decided by the world);
+- put down leaves the held object on the cell `app.sim.world.put_down_cell` chooses, as the
+  simulator does, and the object can be picked up there again;
 - `explore` is never needed.
 
 The result is the number of ticks of the best plan, or None when no plan exists. The
@@ -27,7 +29,7 @@ from dataclasses import dataclass
 from app.engine.model import Behaviour, normalise
 from app.sim.grid import Cell, bfs_distances, manhattan
 from app.sim.perception import propositions, sensed_vocabulary
-from app.sim.world import Action, ActionType, WorldConfig
+from app.sim.world import Action, ActionType, WorldConfig, put_down_cell
 
 DEFAULT_MAX_STATES = 200_000
 
@@ -38,6 +40,8 @@ class _Node:
     hand: str | None
     used: frozenset[str]
     internal: frozenset[str]
+    placed: frozenset[tuple[str, Cell]] = frozenset()
+    """Objects put down somewhere else than where they started, with their cells."""
 
 
 @dataclass(frozen=True)
@@ -90,6 +94,7 @@ class _Search:
                 self.actions.append((b, action))
         self._distances: dict[tuple[Cell, frozenset[Cell]], dict[Cell, int]] = {}
         self._resolved: dict[str, list[str]] = {}
+        self._put_down: dict[tuple[Cell, frozenset[Cell]], Cell | None] = {}
 
     def run(self, internal: Iterable[str], goals: Iterable[str], max_states: int) -> Plan | None:
         wanted = frozenset(normalise(g) for g in goals)
@@ -137,7 +142,8 @@ class _Search:
 
     def floor(self, node: _Node) -> dict[str, Cell]:
         """Objects still on the floor and where they are."""
-        return {i: c for i, c in self.cells.items() if i not in node.used and i != node.hand}
+        cells = {**self.cells, **dict(node.placed)} if node.placed else self.cells
+        return {i: c for i, c in cells.items() if i not in node.used and i != node.hand}
 
     def keys(self, node: _Node, floor: Mapping[str, Cell]) -> frozenset[str]:
         """The true propositions (normalised) of a planner state."""
@@ -168,7 +174,9 @@ class _Search:
         internal = frozenset(kept | {p for p in b.add_keys if p not in self.sensed})
         reach = self.config.near_radius
         if action.type is ActionType.WAIT:
-            return [(_Node(node.robot, node.hand, node.used, internal), 1)]
+            return [(_Node(node.robot, node.hand, node.used, internal, node.placed), 1)]
+        if action.type is ActionType.PUT_DOWN:
+            return self.put_down(node, action, floor, internal)
         targets = [t for t in self.resolve(action.target) if t in floor]
         if action.type is ActionType.GO_TO:
             out: list[tuple[_Node, int]] = []
@@ -179,17 +187,37 @@ class _Search:
                 for cell in self.config.grid.around(floor[t], reach):
                     d = dist.get(cell)
                     if d is not None and d > 0 and manhattan(cell, floor[t]) <= reach:
-                        out.append((_Node(cell, node.hand, node.used, internal), d))
+                        out.append((_Node(cell, node.hand, node.used, internal, node.placed), d))
             return out
         near = [t for t in targets if manhattan(floor[t], node.robot) <= reach]
         if action.type is ActionType.PICK_UP:
             if node.hand is not None or not near or not self.specs[near[0]].portable:
                 return []
-            return [(_Node(node.robot, near[0], node.used, internal), 1)]
+            return [(_Node(node.robot, near[0], node.used, internal, node.placed), 1)]
         # use: the held target (any held object when no target is named), or an adjacent one
         named = set(self.resolve(action.target)) if action.target is not None else None
         if node.hand is not None and (named is None or node.hand in named):
-            return [(_Node(node.robot, None, node.used | {node.hand}, internal), 1)]
+            used = node.used | {node.hand}
+            return [(_Node(node.robot, None, used, internal, node.placed), 1)]
         if near:
-            return [(_Node(node.robot, node.hand, node.used | {near[0]}, internal), 1)]
+            used = node.used | {near[0]}
+            return [(_Node(node.robot, node.hand, used, internal, node.placed), 1)]
         return []
+
+    def put_down(
+        self, node: _Node, action: Action, floor: Mapping[str, Cell], internal: frozenset[str]
+    ) -> list[tuple[_Node, int]]:
+        """The held object (the named target only) onto the simulator's put-down cell."""
+        if node.hand is None:
+            return []
+        if action.target is not None and node.hand not in self.resolve(action.target):
+            return []
+        occupied = frozenset(floor.values())
+        key = (node.robot, occupied)
+        if key not in self._put_down:
+            self._put_down[key] = put_down_cell(self.config.grid, node.robot, occupied)
+        cell = self._put_down[key]
+        if cell is None:
+            return []
+        placed = frozenset({(i, c) for i, c in node.placed if i != node.hand} | {(node.hand, cell)})
+        return [(_Node(node.robot, None, node.used, internal, placed), 1)]

@@ -13,8 +13,9 @@ The conditions of the thesis' simulator (§4.3.3.4):
 Actions are data (`Action`), declared on behaviours, so no code travels on a tag:
 explore (one step towards the closest unexplored area), go to an object (one step along
 the path planned on the memory map), pick up an adjacent object (one hand, §4.3.3.2),
-use the held object (or an adjacent one; it is used up and leaves the world), and wait
-(for behaviours whose only effects are their add and delete lists). An action that cannot
+use the held object (or an adjacent one; it is used up and leaves the world), put down the
+held object on a free neighbouring cell (`put_down_cell` says which), and wait (for
+behaviours whose only effects are their add and delete lists). An action that cannot
 be carried out fails with a readable message and changes nothing but the tick.
 
 Objects block movement: the robot stands next to an object to be near it, pick it up or
@@ -26,7 +27,7 @@ radius `sense_radius` / `tag_radius`.
 from __future__ import annotations
 
 import random
-from collections.abc import Iterable, Mapping
+from collections.abc import Collection, Iterable, Mapping
 from dataclasses import dataclass, replace
 from enum import StrEnum
 from typing import Any
@@ -48,6 +49,9 @@ class ActionType(StrEnum):
     """Take the adjacent target into the robot's single hand."""
     USE = "use"
     """Use up the target: the held object, or an adjacent one; it leaves the world."""
+    PUT_DOWN = "put_down"
+    """Put the held object (the target, when named) on a free neighbouring cell, where it
+    stays and the robot remembers it (`put_down_cell`)."""
     WAIT = "wait"
     """Stay; the behaviour's effects are its add and delete lists only."""
 
@@ -318,6 +322,8 @@ class GridWorld:
                 self.path = ()
                 return False, "no reachable unexplored area left", False, None
             return self._follow(path)
+        if action.type is ActionType.PUT_DOWN:
+            return self._put_down(action.target)
         assert action.target is not None or action.type is ActionType.USE
         if action.type is ActionType.GO_TO:
             return self._go_to(str(action.target))
@@ -395,6 +401,21 @@ class GridWorld:
         obj.cell, obj.held, obj.used = None, False, True
         self.memory.forget(chosen)
         return True, "", False, chosen
+
+    def _put_down(self, target: str | None) -> tuple[bool, str, bool, str | None]:
+        self.path = ()
+        if self.hand is None:
+            return False, "nothing in the hand to put down", False, None
+        if target is not None and self.hand not in self.resolve(target):
+            return False, f"cannot put down {target}: it is not in the robot's hand", False, None
+        cell = put_down_cell(self.grid, self.robot, self._occupied())
+        if cell is None:
+            return False, "cannot put down: no free cell next to the robot", False, None
+        obj = self.objects[self.hand]
+        obj.cell, obj.held = cell, False
+        self.hand = None
+        self.memory.place(obj.spec.id, cell)
+        return True, "", False, None
 
     # --- placement -----------------------------------------------------------------------
 
@@ -488,6 +509,30 @@ class GridWorld:
             replace(o, cell=cells.get(o.id, o.cell), random=False) for o in self.config.objects
         )
         return replace(self.config, objects=objects)
+
+
+def put_down_cell(grid: GridMap, robot: Cell, occupied: Collection[Cell]) -> Cell | None:
+    """Where a put-down object goes: the first of the robot's neighbours N, E, S, W that
+    is floor and free, and whose blocking keeps every other free floor cell reachable from
+    the robot and leaves every object a free neighbour (the placement rule); else the first
+    free one (a dead end); None when every neighbour is taken.
+
+    The same rule serves the simulator and the omniscient planner, so both agree.
+    """
+    free = [c for c in neighbours4(robot) if not grid.is_wall(c) and c not in occupied]
+    if not free:
+        return None
+    for cell in free:
+        blocked = {*occupied, cell}
+
+        def passable(c: Cell, blocked: set[Cell] = blocked) -> bool:
+            return not grid.is_wall(c) and c not in blocked
+
+        rest = [c for c in grid.floor() if c not in blocked]
+        reachable = connected([robot, *rest], passable)
+        if reachable and all(any(passable(n) for n in neighbours4(o)) for o in blocked):
+            return cell
+    return free[0]
 
 
 def _key(name: str) -> str:

@@ -274,3 +274,53 @@ def test_user_interaction_when_bake_cake_motivation_lowered_then_robot_favours_e
     assert max(after[-1].energies.get(n, 0.0) for n in bake) < max(
         control_after[-1].energies.get(n, 0.0) for n in bake
     )
+
+
+PUT_DOWN_TAG: dict[str, Any] = {
+    "id": "sugar",
+    "kind": "ingredient",
+    "name": "Sugar",
+    "goals": [{"name": "Move Sugar", "condition": "Sugar Moved", "motivation": 1.0}],
+    "behaviours": [
+        SUGAR_TAG["behaviours"][0],
+        {
+            "name": "Pick up Sugar",
+            "preconditions": ["Sugar Found", "Near Sugar", "Hand Empty"],
+            "add": ["Have Sugar", "Sugar Lifted"],
+            "delete": ["Hand Empty"],
+            "action": {"type": "pick_up", "target": "Sugar"},
+        },
+        {
+            "name": "Put down Sugar",
+            "preconditions": ["Have Sugar", "Sugar Lifted"],
+            "add": ["Sugar Moved", "Hand Empty"],
+            "delete": ["Have Sugar"],
+            "action": {"type": "put_down", "target": "Sugar"},
+        },
+    ],
+}
+
+
+def test_tick_when_put_down_taught_by_tag_then_object_on_floor_remembered_and_hand_empty() -> None:
+    agent = Agent.from_scenario(small_spec(PUT_DOWN_TAG), seed=0)
+    start = agent.sim.state().object("sugar").cell
+    run_until(
+        agent,
+        lambda a: (
+            "Move Sugar" in a.manager.goals
+            and a.manager.goals["Move Sugar"].status.value == "completed"
+        ),
+    )
+    sim = agent.sim.state()
+    cell = sim.object("sugar").cell
+    assert sim.hand is None and cell is not None and cell != start
+    assert dict(sim.known)["sugar"] == cell
+    state = agent.state()
+    assert "Hand Empty" in state and "Have Sugar" not in state and "Sugar Found" in state
+
+
+def test_scenario_when_behaviour_action_unknown_then_validation_error_names_it() -> None:
+    document = small_spec().model_dump()
+    document["behaviours"][0]["action"] = {"type": "drop_it"}
+    with pytest.raises(ValueError, match="unknown action type 'drop_it'"):
+        ScenarioSpec.model_validate(document)

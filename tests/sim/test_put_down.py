@@ -1,0 +1,164 @@
+"""Put down (issue 7 item 1): the held object goes onto a free neighbouring cell and stays."""
+
+from __future__ import annotations
+
+from app.engine.model import Behaviour
+from app.sim.grid import parse_map
+from app.sim.planner import optimal_plan
+from app.sim.world import (
+    Action,
+    ActionType,
+    GridWorld,
+    ObjectSpec,
+    WorldConfig,
+    put_down_cell,
+)
+
+# Robot at (1, 1), milk at (2, 1) next to it, the tea bag at (5, 1); row 2 is a second lane.
+TWO_LANES = """
+2 2 2 2 2 2 2
+2 9 4 0 0 5 2
+2 0 0 0 0 0 2
+2 2 2 2 2 2 2
+"""
+
+
+def config(text: str = TWO_LANES) -> WorldConfig:
+    parsed = parse_map(text)
+    assert parsed.robot is not None
+    objects = tuple(
+        ObjectSpec(oid, name, cell=parsed.markers[marker][0], marker=marker)
+        for oid, name, marker in (("milk", "Milk", "4"), ("bag", "Tea Bag", "5"))
+        if marker in parsed.markers
+    )
+    return WorldConfig(parsed.grid, parsed.robot, objects)
+
+
+def holding_milk() -> GridWorld:
+    w = GridWorld(config())
+    w.reset(0)
+    assert w.step(Action(ActionType.PICK_UP, "Milk")).ok
+    return w
+
+
+def test_action_from_data_when_put_down_then_target_optional() -> None:
+    assert Action.from_data({"type": "put_down"}) == Action(ActionType.PUT_DOWN)
+    assert Action.from_data({"type": "put_down", "target": "Milk"}).target == "Milk"
+
+
+def test_put_down_when_holding_then_first_free_neighbour_and_remembered() -> None:
+    w = holding_milk()
+    result = w.step(Action(ActionType.PUT_DOWN))
+    assert result.ok, result.message
+    # N of (1, 1) is a wall; E (2, 1) is free again and blocks nothing (row 2 goes round).
+    assert result.state.hand is None
+    assert result.state.object("milk").cell == (2, 1)
+    assert dict(result.state.known)["milk"] == (2, 1)
+    assert "milk" in result.state.near
+
+
+def test_put_down_when_put_down_then_picked_up_again_there() -> None:
+    w = holding_milk()
+    assert w.step(Action(ActionType.PUT_DOWN, "Milk")).ok
+    again = w.step(Action(ActionType.PICK_UP, "Milk"))
+    assert again.ok and again.state.hand == "milk"
+
+
+def test_put_down_when_robot_walks_away_then_go_to_finds_it_again() -> None:
+    w = holding_milk()
+    for _ in range(4):  # (1, 2), (2, 2), (3, 2), (4, 2)
+        w.step(Action(ActionType.GO_TO, "Tea Bag"))
+    assert w.step(Action(ActionType.PUT_DOWN)).ok
+    cell = w.state().object("milk").cell
+    assert cell is not None and dict(w.state().known)["milk"] == cell
+    for _ in range(10):
+        if "milk" in w.state().near:
+            break
+        assert w.step(Action(ActionType.GO_TO, "Milk")).ok
+    assert "milk" in w.state().near
+    assert w.step(Action(ActionType.PICK_UP, "Milk")).ok
+
+
+def test_put_down_when_hand_empty_or_other_target_then_fails_and_changes_nothing() -> None:
+    w = GridWorld(config())
+    w.reset(0)
+    empty = w.step(Action(ActionType.PUT_DOWN))
+    assert not empty.ok and "nothing in the hand" in empty.message
+    w.step(Action(ActionType.PICK_UP, "Milk"))
+    other = w.step(Action(ActionType.PUT_DOWN, "Tea Bag"))
+    assert not other.ok and "not in the robot's hand" in other.message
+    assert other.state.hand == "milk"
+
+
+def test_put_down_cell_when_first_free_cell_would_cut_the_corridor_then_the_next() -> None:
+    # Robot at (2, 1) in a one-wide corridor with a side pocket at (2, 2): east (3, 1)
+    # would cut off the rest of the corridor, so the pocket (south) is chosen.
+    parsed = parse_map(
+        """
+        2 2 2 2 2 2
+        2 0 9 0 0 2
+        2 2 0 2 2 2
+        2 2 2 2 2 2
+        """
+    )
+    assert put_down_cell(parsed.grid, (2, 1), set()) == (2, 2)
+    # Every neighbour taken: nowhere to put it.
+    assert put_down_cell(parsed.grid, (2, 1), {(1, 1), (3, 1), (2, 2)}) is None
+
+
+def test_put_down_cell_when_only_blocking_cells_are_free_then_first_free_one() -> None:
+    parsed = parse_map("2 2 2 2 2\n2 9 0 0 2\n2 2 2 2 2")
+    assert put_down_cell(parsed.grid, (1, 1), set()) == (2, 1)
+
+
+TEA = [
+    Behaviour(
+        "Pick up Milk",
+        ("Near Milk", "Hand Empty"),
+        ("Have Milk", "Milk Checked"),
+        ("Hand Empty",),
+        {"type": "pick_up", "target": "Milk"},
+    ),
+    Behaviour("Put down Milk", ("Have Milk",), ("Hand Empty",), (), {"type": "put_down"}),
+    Behaviour(
+        "Go to Tea Bag",
+        ("Tea Bag Found",),
+        ("Near Tea Bag",),
+        (),
+        {"type": "go_to", "target": "Tea Bag"},
+    ),
+    Behaviour(
+        "Pick up Tea Bag",
+        ("Near Tea Bag", "Hand Empty"),
+        ("Have Tea Bag",),
+        ("Hand Empty",),
+        {"type": "pick_up", "target": "Tea Bag"},
+    ),
+    Behaviour(
+        "Add Tea Bag",
+        ("Have Tea Bag", "Milk Checked"),
+        ("Bagged",),
+        (),
+        {"type": "use", "target": "Tea Bag"},
+    ),
+]
+
+
+def test_optimal_plan_when_hand_must_be_freed_then_put_down_is_planned() -> None:
+    cfg = config()
+    cells = {o.id: o.cell for o in cfg.objects if o.cell is not None}
+    plan = optimal_plan(cfg, cells, TEA, [], ["Bagged"])
+    # Pick up the milk (1); carry it three moves to (4, 1), next to the bag (the milk no
+    # longer blocks (2, 1)); put it down (1): N is a wall, E the bag, S (4, 2) would cut
+    # off (5, 2), so W (3, 1); pick up the bag (1), use it (1): 7.
+    assert plan is not None
+    assert plan.ticks == 7
+    assert plan.steps == (
+        "Pick up Milk",
+        "Go to Tea Bag",
+        "Put down Milk",
+        "Pick up Tea Bag",
+        "Add Tea Bag",
+    )
+    without = [b for b in TEA if b.name != "Put down Milk"]
+    assert optimal_plan(cfg, cells, without, [], ["Bagged"]) is None
