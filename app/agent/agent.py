@@ -82,6 +82,8 @@ log = logging.getLogger(__name__)
 AGENT_OPTIONS = frozenset({"completion_bonus", "motivation_scale", "relevance"})
 """Scenario options read by the agent and not passed to the engine."""
 SNAPSHOT_VERSION = 1
+RETRY_LIMIT = 3
+"""Failed actions in a row after which the commitment to the failing intention ends."""
 
 
 def counts_for_objective(condition: str) -> bool:
@@ -143,6 +145,8 @@ class TickResult:
     threshold: float = 0.0
     iterations: int = 0
     held: str | None = None
+    faults: tuple[dict[str, str], ...] = ()
+    """Faults injected this tick (`app.sim.faults`): type and the behaviour or object."""
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready data."""
@@ -167,6 +171,7 @@ class TickResult:
             "threshold": self.threshold,
             "iterations": self.iterations,
             "held": self.held,
+            "faults": [dict(f) for f in self.faults],
         }
 
 
@@ -201,7 +206,7 @@ class Agent:
         self.commitment = float(options.get("commitment", 0.0) or 0.0)
         self.relevance = bool(options.get("relevance", False))
         self.params = spec.params.to_parameters()
-        self.sim = GridWorld(self.world_spec.to_config())
+        self.sim = GridWorld(self.world_spec.to_config(), faults=spec.faults.to_rates())
         self.sim.reset(seed)
         self.tags = WirelessTagManager(self.world_spec.max_tag_bytes)
         self.env = EnvironmentManager([o.name for o in self.sim.config.objects], spec.state)
@@ -229,6 +234,8 @@ class Agent:
         """Goal changes made between ticks (by a person), reported with the next tick."""
         self.signature: tuple[tuple[str, ...], tuple[str, ...]] | None = None
         self.failures = 0
+        self.retries = 0
+        """Failed actions in a row the intention has survived (`_remember`)."""
         self.hooks: list[Callable[[TickResult], None]] = []
 
     @classmethod
@@ -302,6 +309,7 @@ class Agent:
             threshold=decision.threshold,
             iterations=decision.iterations,
             held=result.state.hand,
+            faults=tuple(self.sim.faults.collect()),
         )
         for hook in self.hooks:
             try:
@@ -319,7 +327,10 @@ class Agent:
         rejected: list[TagRejection] = []
         for obj in sim.in_tag_range:
             try:
-                reading = self.tags.read(obj, self.sim.tag(obj))
+                raw = self.sim.tag(obj)
+                if self.tags.is_new(obj, raw):
+                    raw = self.sim.faults.read_tag(obj, raw)  # injected tag failure
+                reading = self.tags.read(obj, raw)
             except Exception as exc:  # a broken tag never stops the robot (table 3-1)
                 log.exception("reading the tag of %s failed", obj)
                 reading = None
@@ -388,7 +399,7 @@ class Agent:
             message = f"{behaviour.name}: {exc}"
             log.warning("behaviour failed: %s", message)
             return self.sim.step(Action(ActionType.WAIT)), None, message
-        result = self.sim.step(action)
+        result = self.sim.step(action, fault=self.sim.faults.action_fails(behaviour.name))
         if not result.ok:
             self.failures += 1
             log.info("behaviour %s failed: %s", behaviour.name, result.message)
@@ -399,6 +410,16 @@ class Agent:
         return result, action, ""
 
     def _remember(self, decision: Decision, result: StepResult, action: Action | None) -> None:
+        """Keep what the commitment extension needs for the next tick.
+
+        A failed action leaves the intention as it was, so a committed behaviour is retried
+        rather than dropped (a transient failure, table 3-1), for at most RETRY_LIMIT
+        failures in a row; then the failure ends the intention as before.
+        """
+        if action is not None and not result.ok and self.retries < RETRY_LIMIT:
+            self.retries += 1
+            return
+        self.retries = 0
         moving = False
         if action is not None and result.moved:
             if action.type is ActionType.GO_TO:
@@ -637,6 +658,7 @@ class Agent:
             "pending": list(self.pending),
             "signature": [list(part) for part in self.signature] if self.signature else None,
             "failures": self.failures,
+            "retries": self.retries,
         }
         json.dumps(data)  # fail here, not in the caller, if something is not JSON
         return data
@@ -675,4 +697,5 @@ class Agent:
             (tuple(signature[0]), tuple(signature[1])) if signature is not None else None
         )
         agent.failures = int(snapshot["failures"])
+        agent.retries = int(snapshot.get("retries", 0))
         return agent

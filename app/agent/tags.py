@@ -167,6 +167,14 @@ class WirelessTagManager:
         self._seen: dict[str, str] = {}
         """Object id → digest of the content last read (accepted or rejected)."""
         self.rejections: dict[str, TagRejection] = {}
+        self._accepted: dict[str, str] = {}
+        """Object id → digest of its accepted content (a corrupt read in between teaches
+        nothing twice when the good content comes back)."""
+
+    def is_new(self, object_id: str, raw: Any) -> bool:
+        """Whether reading this content would be a new reading (the content differs from
+        what was last read from the object)."""
+        return raw is not None and self._seen.get(object_id) != _digest(raw)
 
     def read(self, object_id: str, raw: Any) -> TagReading | None:
         """Read an object's tag; None when this content was read before (or there is none)."""
@@ -176,6 +184,9 @@ class WirelessTagManager:
         if self._seen.get(object_id) == digest:
             return None
         self._seen[object_id] = digest
+        if self._accepted.get(object_id) == digest:
+            self.rejections.pop(object_id, None)
+            return None
         tag, reason = self.parse(object_id, raw)
         if tag is None:
             rejection = TagRejection(object_id, reason)
@@ -183,6 +194,7 @@ class WirelessTagManager:
             return TagReading(object_id, None, rejection)
         self.rejections.pop(object_id, None)
         self.tags[object_id] = tag
+        self._accepted[object_id] = digest
         return TagReading(object_id, tag)
 
     def parse(self, object_id: str, raw: Any) -> tuple[WirelessTag | None, str]:
@@ -219,9 +231,11 @@ class WirelessTagManager:
             "seen": dict(self._seen),
             "tags": {k: v.model_dump(mode="json") for k, v in self.tags.items()},
             "rejections": {k: v.reason for k, v in self.rejections.items()},
+            "accepted": dict(self._accepted),
         }
 
     def load_data(self, data: dict[str, Any]) -> None:
         self._seen = dict(data["seen"])
         self.tags = {k: WirelessTag.model_validate(v) for k, v in dict(data["tags"]).items()}
         self.rejections = {k: TagRejection(k, v) for k, v in dict(data["rejections"]).items()}
+        self._accepted = dict(data.get("accepted", {}))

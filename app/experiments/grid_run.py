@@ -3,10 +3,13 @@
 `run_grid(spec, ticks=N, seed=S)` returns the JSON document
 
     {"ticks": [{"tick", "selected", "energies", "state", "position", "path", "learned",
-                "goal_changes", "committed", "action_ok"}, ...],
+                "goal_changes", "committed", "action_ok", "faults"}, ...],
      "summary": {"ticks", "completed_goals", "all_goals_completed", "objective",
                  "objective_completed", "objective_tick", "optimal_ticks",
-                 "ratio_to_optimal", "oscillation", "failures", "tags_rejected"}}
+                 "ratio_to_optimal", "oscillation", "failures", "faults", "tags_rejected"}}
+
+`faults` counts the injected faults of table 3-1 by kind (scenario key `faults`,
+`app.sim.faults`); each tick's `faults` lists those injected in that tick.
 
 The run stops when every goal (the robot's `Explore` included) is completed, when the
 tick limit is reached, or, with ``stop="objective"``, as soon as the scenario's objective
@@ -71,6 +74,12 @@ def _progress(agent: Agent) -> Hashable:
     )
 
 
+def _completion_order(agent: Agent) -> list[str]:
+    """The completed goals in the order they were (first) completed."""
+    done = [n for n, g in agent.manager.goals.items() if g.status is GoalStatus.COMPLETED]
+    return sorted(done, key=lambda n: agent.event_ticks.get(f"{n}:completed", 0))
+
+
 TICK_KEYS = (
     "tick",
     "selected",
@@ -82,6 +91,7 @@ TICK_KEYS = (
     "goal_changes",
     "committed",
     "action_ok",
+    "faults",
 )
 """The fields of `TickResult.as_dict` a run records per tick, in this order."""
 
@@ -132,9 +142,7 @@ def run_grid(
     summary = {
         "scenario": spec.name,
         "ticks": agent.tick_count,
-        "completed_goals": [
-            n for n, g in agent.manager.goals.items() if g.status is GoalStatus.COMPLETED
-        ],
+        "completed_goals": _completion_order(agent),
         "all_goals_completed": agent.all_goals_completed(),
         "objective": agent.objective(),
         "objective_completed": objective_tick is not None,
@@ -143,6 +151,7 @@ def run_grid(
         "ratio_to_optimal": ratio,
         "oscillation": detect_oscillation(selected, progress_flags(progress, initial)).as_dict(),
         "failures": agent.failures,
+        "faults": dict(agent.sim.faults.counts),
         "tags_rejected": rejected,
         "seed": seed,
     }

@@ -9,12 +9,13 @@ stay small.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Annotated, Any
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from app.engine.network import Parameters
 from app.engine.vocabulary import LinkType, Strategy
+from app.sim.faults import FaultRates
 from app.sim.world import Action
 
 _NAME = Field(min_length=1, max_length=200)
@@ -67,6 +68,38 @@ class BehaviourSpec(_Strict):
         return value
 
 
+Probability = Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)]
+
+
+class FaultsSpec(_Strict):
+    """Injected faults of table 3-1 (grid scenarios), each a probability; default none.
+
+    Drawn from a random stream of their own seeded by the run seed (`app.sim.faults`).
+    """
+
+    action_failure: Probability = Field(
+        0.0, description="the selected behaviour's action is not carried out"
+    )
+    detection_failure: Probability = Field(
+        0.0, description="an object coming into sensing range is not seen"
+    )
+    tag_failure: Probability = Field(
+        0.0, description="a tag read returns corrupt bytes (rejected, read again)"
+    )
+    action_failure_by_behaviour: dict[str, Probability] = Field(
+        default_factory=dict,
+        description="behaviour name -> its own action failure probability",
+    )
+
+    def to_rates(self) -> FaultRates:
+        return FaultRates(
+            action_failure=self.action_failure,
+            detection_failure=self.detection_failure,
+            tag_failure=self.tag_failure,
+            action_failure_by_behaviour=dict(self.action_failure_by_behaviour),
+        )
+
+
 class LinkSpec(_Strict):
     source: str = _NAME
     target: str = _NAME
@@ -93,6 +126,9 @@ class ScenarioSpec(_Strict):
     seed: int = Field(0, description="default seed")
     world: dict[str, Any] | None = Field(
         None, description="grid world: map, objects, wireless tags, robot (grid scenarios)"
+    )
+    faults: FaultsSpec = Field(
+        default_factory=FaultsSpec, description="injected faults of table 3-1 (grid scenarios)"
     )
     script: list[dict[str, Any]] = Field(
         default_factory=list, description="timed user actions (grid scenarios)"

@@ -36,19 +36,30 @@ class RobotMemory:
 
     # --- sensing -----------------------------------------------------------------------
 
-    def sense(self, grid: GridMap, robot: Cell, on_floor: Mapping[Cell, str]) -> list[str]:
+    def sense(
+        self,
+        grid: GridMap,
+        robot: Cell,
+        on_floor: Mapping[Cell, str],
+        missed: Callable[[str], bool] | None = None,
+    ) -> list[str]:
         """Record every cell within `sense_radius` of `robot`; return object ids newly seen.
 
-        `on_floor` maps cells to the object standing there in the true world.
+        `on_floor` maps cells to the object standing there in the true world. `missed(obj)`
+        (injected detection faults) is asked for each object that would be newly seen; when
+        it says yes, neither the object nor its cell is recorded this time.
         """
         seen: list[str] = []
         for cell in grid.around(robot, self.sense_radius):
             x, y = cell
+            obj = on_floor.get(cell)
+            if missed is not None and obj is not None and self.objects.get(obj) != cell:
+                if missed(obj):
+                    continue
             value = Legend.WALL if cell in grid.walls else Legend.EXPLORED
             if self.terrain[y][x] == Legend.UNEXPLORED:
                 self.unknown -= 1
             self.terrain[y][x] = value
-            obj = on_floor.get(cell)
             if obj is not None and self.objects.get(obj) != cell:
                 self.objects[obj] = cell
                 seen.append(obj)

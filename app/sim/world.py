@@ -32,6 +32,7 @@ from dataclasses import dataclass, replace
 from enum import StrEnum
 from typing import Any
 
+from app.sim.faults import FaultInjector, FaultRates
 from app.sim.grid import Cell, GridMap, chebyshev, connected, manhattan, neighbours4
 from app.sim.robot import RobotMemory
 
@@ -193,8 +194,11 @@ class _Obj:
 class GridWorld:
     """The simulated environment: true map, objects, the robot, its hand and its memory."""
 
-    def __init__(self, config: WorldConfig) -> None:
+    def __init__(self, config: WorldConfig, faults: FaultRates | None = None) -> None:
         self.config = config
+        self.fault_rates = faults or FaultRates()
+        self.faults = FaultInjector(self.fault_rates)
+        """Injected faults (table 3-1), a stream of their own seeded in `reset`."""
         ids = [o.id for o in config.objects]
         if len(set(ids)) != len(ids):
             raise ValueError("object ids must be unique")
@@ -213,6 +217,7 @@ class GridWorld:
     def reset(self, seed: int) -> State:
         """Place the objects (random ones by `seed`), put the robot at its start, sense."""
         self.rng = random.Random(seed)
+        self.faults = FaultInjector(self.fault_rates, seed)
         self.tick = 0
         self.robot = self.config.robot
         self.hand = None
@@ -222,15 +227,27 @@ class GridWorld:
             o.id: _Obj(spec=o, start=cells[o.id], cell=cells[o.id]) for o in self.config.objects
         }
         self.memory = RobotMemory(self.grid.width, self.grid.height, self.config.sense_radius)
-        self._seen = tuple(self.memory.sense(self.grid, self.robot, self._on_floor()))
+        self._seen = self._sense()
         return self.state()
 
-    def step(self, action: Action) -> StepResult:
-        """Carry out `action` for one tick, then sense the cells around the robot."""
+    def step(self, action: Action, *, fault: bool = False) -> StepResult:
+        """Carry out `action` for one tick, then sense the cells around the robot.
+
+        With `fault` (an injected action failure) the action is not carried out: the tick
+        passes, the robot senses, and the step fails.
+        """
         self.tick += 1
-        ok, message, moved, used = self._act(action)
-        self._seen = tuple(self.memory.sense(self.grid, self.robot, self._on_floor()))
+        if fault:
+            self.path = ()
+            ok, message, moved, used = False, "injected fault: the action failed", False, None
+        else:
+            ok, message, moved, used = self._act(action)
+        self._seen = self._sense()
         return StepResult(self.state(), action, ok, message, moved, used)
+
+    def _sense(self) -> tuple[str, ...]:
+        missed = self.faults.detection_fails if self.fault_rates.detection_failure > 0 else None
+        return tuple(self.memory.sense(self.grid, self.robot, self._on_floor(), missed))
 
     def state(self) -> State:
         """The current state as plain frozen data."""
@@ -287,7 +304,7 @@ class GridWorld:
                 continue
             obj.cell, obj.used, obj.held = cell, False, False
             back.append(obj_id)
-        self._seen = tuple(self.memory.sense(self.grid, self.robot, self._on_floor()))
+        self._seen = self._sense()
         return back
 
     def tag(self, obj: str) -> Any:
@@ -479,6 +496,7 @@ class GridWorld:
             },
             "memory": self.memory.to_data(),
             "rng": [version, list(internal), gauss],
+            "faults": self.faults.to_data(),
         }
 
     def load_data(self, data: Mapping[str, Any]) -> None:
@@ -502,6 +520,8 @@ class GridWorld:
         self.memory = RobotMemory.from_data(data["memory"], self.config.sense_radius)
         version, internal, gauss = data["rng"]
         self.rng.setstate((int(version), tuple(int(v) for v in internal), gauss))
+        if "faults" in data:
+            self.faults.load_data(data["faults"])
 
     def with_objects(self, cells: Mapping[str, Cell]) -> WorldConfig:
         """This world's config with the objects fixed at `cells` (the omniscient planner's view)."""
