@@ -60,6 +60,16 @@ def build_parser() -> argparse.ArgumentParser:
     _add_scenario_arguments(sweep)
     sweep.add_argument("--seeds", type=int, default=50, help="number of seeds (default 50)")
     sweep.add_argument("--ticks", type=int, default=None, help="tick limit per run")
+    sweep.add_argument(
+        "--workers", type=int, default=1, help="runs in parallel processes (same results)"
+    )
+    sweep.add_argument("--quiet", action="store_true", help="no progress bar")
+    sweep.add_argument(
+        "--no-optimum",
+        dest="optimum",
+        action="store_false",
+        help="skip the omniscient planner (no optimal ticks, no ratios)",
+    )
     sweep.set_defaults(func=_cmd_sweep)
 
     spread = sub.add_parser("spread", help="energies after N iterations, executing nothing")
@@ -122,6 +132,7 @@ SWEEP_KEYS = (
     "ticks_p90",
     "ratio_to_optimal_median",
     "oscillations",
+    "per_seed",
 )
 
 
@@ -135,8 +146,18 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         spec = spec.model_copy(update={"strategy": Strategy(args.strategy)})
     if args.seeds < 1:
         raise ValueError("--seeds must be at least 1")
+    if args.workers < 1:
+        raise ValueError("--workers must be at least 1")
     first = 0 if args.seed is None else args.seed
-    result = sweep(spec, range(first, first + args.seeds), ticks=args.ticks, progress=sys.stderr)
+    show = not args.quiet and sys.stderr.isatty()
+    result = sweep(
+        spec,
+        range(first, first + args.seeds),
+        ticks=args.ticks,
+        progress=sys.stderr if show else None,
+        workers=args.workers,
+        optimum=args.optimum,
+    )
     if args.json:
         _print_json({key: result[key] for key in SWEEP_KEYS})
         return 0

@@ -108,8 +108,12 @@ def run_grid(
     seed: int,
     stop: Literal["all", "objective"] = "all",
     record_ticks: bool = True,
+    optimum: bool = True,
 ) -> dict[str, Any]:
-    """Run a grid scenario; the `dbn run --json` document (module docstring)."""
+    """Run a grid scenario; the `dbn run --json` document (module docstring).
+
+    `optimum=False` skips the omniscient planner (`optimal_ticks` and the ratio are null).
+    """
     limit = spec.ticks if ticks is None else ticks
     if limit < 1:
         raise ValueError("ticks must be at least 1")
@@ -133,10 +137,10 @@ def run_grid(
                 break
         if agent.all_goals_completed():
             break
-    optimum = optimal_ticks(spec, seed)
+    best = optimal_ticks(spec, seed) if optimum else None
     ratio = (
-        objective_tick / optimum
-        if objective_tick is not None and optimum is not None and optimum > 0
+        objective_tick / best
+        if objective_tick is not None and best is not None and best > 0
         else None
     )
     summary = {
@@ -147,7 +151,7 @@ def run_grid(
         "objective": agent.objective(),
         "objective_completed": objective_tick is not None,
         "objective_tick": objective_tick,
-        "optimal_ticks": optimum,
+        "optimal_ticks": best,
         "ratio_to_optimal": ratio,
         "oscillation": detect_oscillation(selected, progress_flags(progress, initial)).as_dict(),
         "failures": agent.failures,

@@ -3,16 +3,25 @@
 Each seed draws a new random object placement. A run succeeds when the scenario's
 objective goals are completed within the tick limit; runs stop as soon as they succeed.
 The summary reports the success rate, the ticks of the successful runs (median, 90th
-percentile), the median ratio to the omniscient optimum, and how many runs oscillated.
-A progress bar is written to standard error.
+percentile), the median ratio to the omniscient optimum, how many runs oscillated, and
+`per_seed`: one run summary per seed (`seed`, `success`, `ticks`, `completed_goals` in
+completion order, `failed_goals`, `stuck`, `oscillation`, `faults`, `optimal_ticks`,
+`ratio_to_optimal`; `failed_goals` and `stuck` are the run summary's when it has them,
+else null).
+
+Runs are independent and each is reproducible from scenario, seed and parameters, so
+`workers` > 1 runs them in a process pool with results identical seed by seed to a serial
+sweep. `optimum=False` skips the omniscient planner (`optimal_ticks` and the ratios are
+then null). A progress bar goes to `progress` (the CLI passes standard error only when it
+is a terminal).
 """
 
 from __future__ import annotations
 
 import math
 import statistics
-import sys
 from collections.abc import Iterable
+from concurrent.futures import ProcessPoolExecutor
 from typing import Any, TextIO
 
 from app.experiments.grid_run import run_grid
@@ -39,31 +48,57 @@ def progress_bar(done: int, total: int, stream: TextIO, label: str = "") -> None
     stream.flush()
 
 
+def run_seed(
+    spec: ScenarioSpec, seed: int, ticks: int | None = None, optimum: bool = True
+) -> dict[str, Any]:
+    """One seed's run summary as `per_seed` keeps it (module docstring)."""
+    s = run_grid(
+        spec, ticks=ticks, seed=seed, stop="objective", record_ticks=False, optimum=optimum
+    )["summary"]
+    return {
+        "seed": seed,
+        "success": s["objective_completed"],
+        "ticks": s["objective_tick"] if s["objective_completed"] else s["ticks"],
+        "completed_goals": list(s["completed_goals"]),
+        "failed_goals": s.get("failed_goals"),
+        "stuck": s.get("stuck"),
+        "oscillation": s["oscillation"],
+        "faults": s["faults"],
+        "optimal_ticks": s["optimal_ticks"],
+        "ratio_to_optimal": s["ratio_to_optimal"],
+    }
+
+
+def _run_seed_args(args: tuple[ScenarioSpec, int, int | None, bool]) -> dict[str, Any]:
+    return run_seed(*args)
+
+
 def sweep(
     spec: ScenarioSpec,
     seeds: Iterable[int],
     *,
     ticks: int | None = None,
-    progress: TextIO | None = sys.stderr,
+    progress: TextIO | None = None,
+    workers: int = 1,
+    optimum: bool = True,
 ) -> dict[str, Any]:
     """Run `spec` once per seed; the summary document of `dbn sweep --json`."""
     seeds = list(seeds)
+    if workers < 1:
+        raise ValueError("workers must be at least 1")
+    jobs = [(spec, seed, ticks, optimum) for seed in seeds]
     runs: list[dict[str, Any]] = []
-    for i, seed in enumerate(seeds, start=1):
-        result = run_grid(spec, ticks=ticks, seed=seed, stop="objective", record_ticks=False)
-        s = result["summary"]
-        runs.append(
-            {
-                "seed": seed,
-                "success": s["objective_completed"],
-                "ticks": s["objective_tick"] if s["objective_completed"] else s["ticks"],
-                "optimal_ticks": s["optimal_ticks"],
-                "ratio_to_optimal": s["ratio_to_optimal"],
-                "oscillation": s["oscillation"]["detected"],
-            }
-        )
-        if progress is not None:
-            progress_bar(i, len(seeds), progress, spec.name)
+    if workers == 1 or len(seeds) < 2:
+        for job in jobs:
+            runs.append(_run_seed_args(job))
+            if progress is not None:
+                progress_bar(len(runs), len(seeds), progress, spec.name)
+    else:
+        with ProcessPoolExecutor(max_workers=min(workers, len(seeds))) as pool:
+            for run in pool.map(_run_seed_args, jobs):  # in seed order
+                runs.append(run)
+                if progress is not None:
+                    progress_bar(len(runs), len(seeds), progress, spec.name)
     wins = [r for r in runs if r["success"]]
     win_ticks = [float(r["ticks"]) for r in wins]
     ratios = [float(r["ratio_to_optimal"]) for r in wins if r["ratio_to_optimal"] is not None]
@@ -74,6 +109,6 @@ def sweep(
         "ticks_median": statistics.median(win_ticks) if win_ticks else None,
         "ticks_p90": percentile(win_ticks, 90),
         "ratio_to_optimal_median": statistics.median(ratios) if ratios else None,
-        "oscillations": sum(1 for r in runs if r["oscillation"]),
+        "oscillations": sum(1 for r in runs if r["oscillation"]["detected"]),
         "per_seed": runs,
     }

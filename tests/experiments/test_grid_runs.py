@@ -99,7 +99,7 @@ def test_cli_when_run_with_json_and_plot_then_grid_fields_and_png_written(
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_cli_when_sweep_with_json_then_summary_keys_and_progress_on_stderr(
+def test_cli_when_sweep_with_json_then_summary_keys_and_no_progress_off_a_terminal(
     capsys: pytest.CaptureFixture[str],
 ) -> None:
     assert main(["sweep", "dbn-multigoal", "--seeds", "2", "--json"]) == 0
@@ -112,9 +112,11 @@ def test_cli_when_sweep_with_json_then_summary_keys_and_progress_on_stderr(
         "ticks_p90",
         "ratio_to_optimal_median",
         "oscillations",
+        "per_seed",
     }
     assert document["runs"] == 2 and document["success_rate"] == 1.0
-    assert "2/2" in captured.err
+    assert [r["seed"] for r in document["per_seed"]] == [0, 1]
+    assert captured.err == ""
 
 
 @pytest.mark.slow
