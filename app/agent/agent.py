@@ -35,7 +35,9 @@ Options the agent reads from the scenario's `options` (the rest go to the engine
   otherwise, after a successful b(t−1),
   C(t) = {x executable now, not executable at t−1, pre(x) ∩ add(b(t−1)) ≠ ∅}: the
   behaviours that b(t−1) has just enabled (arriving next to the flour enables
-  `Pick up Flour`, holding it enables `Add Flour`). κ = 0 (the thesis) switches it off;
+  `Pick up Flour`, holding it enables `Add Flour`), except one that reverses b(t−1)
+  (`_undoes`: `Put down Flour` right after `Pick up Flour`, or the other way round).
+  κ = 0 (the thesis) switches it off;
 - `relevance` (default false; an extension after §6.5.2 and §7.3 item 2, "utilizing the
   relevance of observations"): a goal's motivation also scales the environment input of
   the behaviours serving it, w(B) = max{m(G) : G served by B, taking part} / max{m(G) :
@@ -90,6 +92,14 @@ def counts_for_objective(condition: str) -> bool:
     """Whether a goal with this condition is part of the default objective (world key
     `objective` unset): every goal that is not about exploring."""
     return condition.casefold() != "explored"
+
+
+def _undoes(x: Behaviour, done: Behaviour) -> bool:
+    """Whether x reverses `done`: it deletes some of what `done` added and adds back some of
+    what `done` deleted, one of the two entirely (Put down after Pick up, Pick up after Put
+    down; not Mix after Add Sugar, which keeps Sugar). Committing to it would loop."""
+    takes_back = done.add_keys & x.delete_keys and done.delete_keys & x.add_keys
+    return bool(takes_back) and (done.add_keys <= x.delete_keys or done.delete_keys <= x.add_keys)
 
 
 class ScriptTrigger(BaseModel):
@@ -382,6 +392,7 @@ class Agent:
             if b.name not in last.executable
             and b.is_executable(state)
             and b.pre_keys & done.add_keys
+            and not _undoes(b, done)
         ]
 
     def _known(self, name: str) -> Behaviour | None:

@@ -12,7 +12,11 @@ propositions) using the same rules as the simulator and the agent:
 - every other action (pick up, use, put down, wait) costs one tick; the behaviour's add
   and delete lists change the internal propositions (sensed ones are decided by the world);
 - put down leaves the held object on the cell `app.sim.world.put_down_cell` chooses, as the
-  simulator does, and the object can be picked up there again;
+  simulator does, and the object can be picked up there again. Put down multiplies the
+  states (every object can lie next to every cell the robot stops at), so it is searched
+  only when no plan without it exists: a plan that puts something down merely to carry
+  another object a shorter way is not looked for, and in a world where one would exist
+  (and a plan without put down exists too) the result is an upper bound of the optimum;
 - `explore` is never needed.
 
 The result is the number of ticks of the best plan, or None when no plan exists. The
@@ -67,7 +71,11 @@ def optimal_plan(
     the start. Returns None when the goals cannot be reached (or more than `max_states`
     states would have to be searched).
     """
-    return _Search(config, cells, behaviours).run(internal, goals, max_states)
+    internal, goals = list(internal), list(goals)
+    plan = _Search(config, cells, behaviours, put_down=False).run(internal, goals, max_states)
+    if plan is not None:
+        return plan
+    return _Search(config, cells, behaviours, put_down=True).run(internal, goals, max_states)
 
 
 class _Search:
@@ -78,6 +86,8 @@ class _Search:
         config: WorldConfig,
         cells: Mapping[str, Cell],
         behaviours: Sequence[Behaviour],
+        *,
+        put_down: bool = True,
     ) -> None:
         self.config = config
         self.cells = dict(cells)
@@ -90,8 +100,11 @@ class _Search:
                 action = Action.from_data(b.action)
             except ValueError:
                 continue
-            if action.type is not ActionType.EXPLORE:
-                self.actions.append((b, action))
+            if action.type is ActionType.EXPLORE:
+                continue
+            if action.type is ActionType.PUT_DOWN and not put_down:
+                continue
+            self.actions.append((b, action))
         self._distances: dict[tuple[Cell, frozenset[Cell]], dict[Cell, int]] = {}
         self._resolved: dict[str, list[str]] = {}
         self._put_down: dict[tuple[Cell, frozenset[Cell]], Cell | None] = {}
