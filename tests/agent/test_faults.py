@@ -9,9 +9,11 @@ from typing import Any
 import pytest
 from pydantic import ValidationError
 
-from app.agent.agent import Agent
+from app.agent.agent import Agent, _undoes
+from app.engine.model import Behaviour
 from app.experiments.grid_run import run_grid
 from app.scenarios.loader import load_scenario
+from app.scenarios.schema import ScenarioSpec
 from tests.agent.test_agent import small_spec
 
 BEFORE_FAULTS = {
@@ -94,8 +96,6 @@ def test_tick_when_tag_read_corrupt_then_rejected_with_reason_and_read_again_lat
     tags_rejected: list[dict[str, str]] = []
     doc = small_spec().model_dump(mode="json")
     doc["faults"] = {"tag_failure": 0.5}
-    from app.scenarios.schema import ScenarioSpec
-
     for seed in range(10):
         agent = Agent.from_scenario(ScenarioSpec.model_validate(doc), seed=seed)
         ticks = [agent.tick() for _ in range(60)]
@@ -119,3 +119,13 @@ def test_restore_when_faults_on_then_next_ticks_identical() -> None:
     copy = Agent.restore(spec, json.loads(json.dumps(original.snapshot())))
     for _ in range(60):
         assert copy.tick().as_dict() == original.tick().as_dict()
+
+
+def test_undoes_when_put_down_after_pick_up_or_back_then_true_but_not_mix_after_add() -> None:
+    pick = Behaviour("Pick up F", ("Near F",), ("Have F", "Hand Full"), ("Hand Empty",))
+    put = Behaviour("Put down F", ("Have F",), ("Hand Empty", "F Found"), ("Have F", "Hand Full"))
+    add = Behaviour("Add Sugar", ("Have Sugar",), ("Unmixed", "Sugar"), ("Mixed", "Need Sugar"))
+    mix = Behaviour("Mix", ("Unmixed",), ("Mixed",), ("Unmixed",))
+    assert _undoes(put, pick) and _undoes(pick, put)
+    assert not _undoes(mix, add)
+    assert not _undoes(add, pick)
