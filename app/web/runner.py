@@ -247,6 +247,7 @@ def tick_event_data(result: Mapping[str, Any]) -> dict[str, Any]:
         "state": result.get("state", []),
         "learned": result.get("learned", {"goals": [], "behaviours": []}),
         "contributions": result.get("contributions", []),
+        "faults": result.get("faults", []),
     }
 
 

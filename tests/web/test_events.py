@@ -21,6 +21,7 @@ TICK_KEYS = {
     "state",
     "learned",
     "contributions",
+    "faults",
 }
 
 

@@ -13,9 +13,10 @@ Every event has an integer ``id`` and JSON ``data``. The events, by ``event`` na
 ``tick``
     ``{tick, selected, energies: {behaviour: float}, position: [x, y], path: [[x, y], …],
     state: [proposition, …], learned: {goals: [name, …], behaviours: [name, …]},
-    contributions: [{type, source, amount}, …]}`` after every tick;
-    ``contributions`` are the largest energy contributions to the selected behaviour,
-    as the agent reports them (why it has its energy).
+    contributions: [{type, source, amount}, …], faults: [{type, behaviour | object}, …]}``
+    after every tick; ``contributions`` are the largest energy contributions to the
+    selected behaviour, as the agent reports them (why it has its energy); ``faults`` the
+    faults injected in that tick (scenario key ``faults``).
 ``goal``
     ``{change, goal: {id, name, motivation, status, source}}`` when a goal is
     ``discovered``, ``approved``, ``changed`` (its motivation), ``completed``,
