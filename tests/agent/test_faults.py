@@ -7,12 +7,11 @@ import json
 from typing import Any
 
 import pytest
-from pydantic import ValidationError
 
 from app.agent.agent import Agent, _undoes
 from app.engine.model import Behaviour
 from app.experiments.grid_run import run_grid
-from app.scenarios.loader import load_scenario
+from app.scenarios.loader import ScenarioError, load_scenario
 from app.scenarios.schema import ScenarioSpec
 from tests.agent.test_agent import small_spec
 
@@ -58,9 +57,9 @@ def test_run_when_no_faults_then_tick_for_tick_the_run_before_faults(name: str, 
 def test_faults_when_set_on_the_command_line_then_validated_strictly() -> None:
     spec = load_scenario("dbn-cake", ["faults.action_failure=0.1", "faults.tag_failure=1"])
     assert spec.faults.action_failure == 0.1 and spec.faults.tag_failure == 1.0
-    with pytest.raises(ValidationError, match="action_falure"):
+    with pytest.raises(ScenarioError, match="faults.action_falure: Extra inputs"):
         load_scenario("dbn-cake", ["faults.action_falure=0.1"])
-    with pytest.raises(ValidationError, match="less than or equal to 1"):
+    with pytest.raises(ScenarioError, match="faults.detection_failure: .*less than or equal to 1"):
         load_scenario("dbn-cake", ["faults.detection_failure=1.5"])
 
 

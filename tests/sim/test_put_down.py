@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+from hypothesis import given
+from hypothesis import strategies as st
+
 from app.engine.model import Behaviour
-from app.sim.grid import parse_map
+from app.sim.grid import GridMap, neighbours4, parse_map
 from app.sim.planner import optimal_plan
 from app.sim.world import (
     Action,
@@ -162,3 +165,23 @@ def test_optimal_plan_when_hand_must_be_freed_then_put_down_is_planned() -> None
     )
     without = [b for b in TEA if b.name != "Put down Milk"]
     assert optimal_plan(cfg, cells, without, [], ["Bagged"]) is None
+
+
+@given(
+    walls=st.sets(st.tuples(st.integers(0, 5), st.integers(0, 4)), max_size=12),
+    occupied=st.sets(st.tuples(st.integers(0, 5), st.integers(0, 4)), max_size=6),
+    robot=st.tuples(st.integers(0, 5), st.integers(0, 4)),
+)
+def test_put_down_cell_when_any_map_then_a_free_floor_neighbour_or_none_when_boxed_in(
+    walls: set[tuple[int, int]],
+    occupied: set[tuple[int, int]],
+    robot: tuple[int, int],
+) -> None:
+    grid = GridMap(6, 5, frozenset(walls - {robot}))
+    taken = occupied - {robot}
+    cell = put_down_cell(grid, robot, taken)
+    free = [c for c in neighbours4(robot) if not grid.is_wall(c) and c not in taken]
+    if not free:
+        assert cell is None
+    else:
+        assert cell in free
