@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import sys
 from collections.abc import Sequence
 from typing import Any
@@ -71,7 +72,9 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument(
         "--workers", type=int, default=1, help="runs in parallel processes (same results)"
     )
-    sweep.add_argument("--quiet", action="store_true", help="no progress bar")
+    sweep.add_argument(
+        "--quiet", action="store_true", help="no progress bar and no warnings from the runs"
+    )
     sweep.add_argument(
         "--no-optimum",
         dest="optimum",
@@ -169,14 +172,21 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         raise ValueError("--workers must be at least 1")
     first = 0 if args.seed is None else args.seed
     show = not args.quiet and sys.stderr.isatty()
-    result = sweep(
-        spec,
-        range(first, first + args.seeds),
-        ticks=args.ticks,
-        progress=sys.stderr if show else None,
-        workers=args.workers,
-        optimum=args.optimum,
-    )
+    app_log = logging.getLogger("app")
+    level = app_log.level
+    if args.quiet:  # the runs' warnings (rejected tags, failed actions) too
+        app_log.setLevel(logging.ERROR)
+    try:
+        result = sweep(
+            spec,
+            range(first, first + args.seeds),
+            ticks=args.ticks,
+            progress=sys.stderr if show else None,
+            workers=args.workers,
+            optimum=args.optimum,
+        )
+    finally:
+        app_log.setLevel(level)
     if args.json:
         _print_json({key: result[key] for key in SWEEP_KEYS})
         return 0

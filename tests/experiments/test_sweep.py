@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 import json
+import logging
 
 import pytest
 
@@ -67,3 +68,15 @@ def test_cli_when_sweep_flags_then_quiet_workers_and_no_optimum_work(
     assert [r["optimal_ticks"] for r in document["per_seed"]] == [None, None]
     assert main(["sweep", "dbn-multigoal", "--seeds", "1", "--workers", "0"]) == 2
     assert "--workers" in capsys.readouterr().err
+
+
+def test_cli_when_sweep_quiet_then_the_runs_warnings_are_silenced_too(
+    caplog: pytest.LogCaptureFixture,
+) -> None:
+    args = ["sweep", "lab-broken-tag", "--seeds", "1", "--json", "--no-optimum"]
+    assert main(args) == 0
+    assert any("tag of sample rejected" in r.getMessage() for r in caplog.records)
+    caplog.clear()
+    assert main([*args, "--quiet"]) == 0
+    assert not [r for r in caplog.records if r.levelno < logging.ERROR]
+    assert logging.getLogger("app").level == logging.NOTSET  # restored afterwards
