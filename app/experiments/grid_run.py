@@ -3,10 +3,13 @@
 `run_grid(spec, ticks=N, seed=S)` returns the JSON document
 
     {"ticks": [{"tick", "selected", "energies", "state", "position", "path", "learned",
-                "goal_changes", "committed", "action_ok"}, ...],
+                "goal_changes", "committed", "action_ok", "faults"}, ...],
      "summary": {"ticks", "completed_goals", "all_goals_completed", "objective",
                  "objective_completed", "objective_tick", "optimal_ticks",
-                 "ratio_to_optimal", "oscillation", "failures", "tags_rejected"}}
+                 "ratio_to_optimal", "oscillation", "failures", "faults", "tags_rejected"}}
+
+`faults` counts the injected faults of table 3-1 by kind (scenario key `faults`,
+`app.sim.faults`); each tick's `faults` lists those injected in that tick.
 
 The run stops when every goal (the robot's `Explore` included) is completed, when the
 tick limit is reached, or, with ``stop="objective"``, as soon as the scenario's objective
@@ -71,6 +74,12 @@ def _progress(agent: Agent) -> Hashable:
     )
 
 
+def _completion_order(agent: Agent) -> list[str]:
+    """The completed goals in the order they were (first) completed."""
+    done = [n for n, g in agent.manager.goals.items() if g.status is GoalStatus.COMPLETED]
+    return sorted(done, key=lambda n: agent.event_ticks.get(f"{n}:completed", 0))
+
+
 TICK_KEYS = (
     "tick",
     "selected",
@@ -82,6 +91,7 @@ TICK_KEYS = (
     "goal_changes",
     "committed",
     "action_ok",
+    "faults",
 )
 """The fields of `TickResult.as_dict` a run records per tick, in this order."""
 
@@ -98,8 +108,12 @@ def run_grid(
     seed: int,
     stop: Literal["all", "objective"] = "all",
     record_ticks: bool = True,
+    optimum: bool = True,
 ) -> dict[str, Any]:
-    """Run a grid scenario; the `dbn run --json` document (module docstring)."""
+    """Run a grid scenario; the `dbn run --json` document (module docstring).
+
+    `optimum=False` skips the omniscient planner (`optimal_ticks` and the ratio are null).
+    """
     limit = spec.ticks if ticks is None else ticks
     if limit < 1:
         raise ValueError("ticks must be at least 1")
@@ -123,26 +137,25 @@ def run_grid(
                 break
         if agent.all_goals_completed():
             break
-    optimum = optimal_ticks(spec, seed)
+    best = optimal_ticks(spec, seed) if optimum else None
     ratio = (
-        objective_tick / optimum
-        if objective_tick is not None and optimum is not None and optimum > 0
+        objective_tick / best
+        if objective_tick is not None and best is not None and best > 0
         else None
     )
     summary = {
         "scenario": spec.name,
         "ticks": agent.tick_count,
-        "completed_goals": [
-            n for n, g in agent.manager.goals.items() if g.status is GoalStatus.COMPLETED
-        ],
+        "completed_goals": _completion_order(agent),
         "all_goals_completed": agent.all_goals_completed(),
         "objective": agent.objective(),
         "objective_completed": objective_tick is not None,
         "objective_tick": objective_tick,
-        "optimal_ticks": optimum,
+        "optimal_ticks": best,
         "ratio_to_optimal": ratio,
         "oscillation": detect_oscillation(selected, progress_flags(progress, initial)).as_dict(),
         "failures": agent.failures,
+        "faults": dict(agent.sim.faults.counts),
         "tags_rejected": rejected,
         "seed": seed,
     }
