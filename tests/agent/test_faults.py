@@ -102,7 +102,8 @@ def test_tick_when_tag_read_corrupt_then_rejected_with_reason_and_read_again_lat
         if tags_rejected:
             break
     assert tags_rejected, "no corrupt read in 10 seeds at p = 0.5"
-    assert all(r["reason"].startswith("tag is not valid JSON") for r in tags_rejected)
+    corrupt_reasons = ("tag is not valid JSON", "tag is not UTF-8 text")
+    assert all(r["reason"].startswith(corrupt_reasons) for r in tags_rejected)
     corrupt = [t.tick for t in ticks if any(f["type"] == "tag_failure" for f in t.faults)]
     learned = [t.tick for t in ticks if t.tags_read]
     assert len(corrupt) == len(tags_rejected) and learned and learned[0] > corrupt[0]
