@@ -3,24 +3,28 @@
 Run from the project root:
 
     .venv/bin/python -m benchmarks.bench_decision [--sizes 10,100,1000,10000]
-        [--strategies maes,tyrrell,...] [--repeats 7] [--seed 0] [--json]
+        [--strategies maes,tyrrell,...] [--backends numpy,python] [--repeats 7]
+        [--seed 0] [--json]
 
-For every strategy and size it builds one random propositional network
-(`random_network`), then times `BehaviourNetwork.decide` from zero activation with
-``max_iterations=1``: one decision is the active links of the state, one iteration of
-spreading and the selection (which may select nothing at the threshold). The first
-decision of a network also builds what the network keeps while its behaviours stay the
-same (the proposition index of `app.engine.links`) and is shown apart. It prints the
-median time of the next ones, the number of links, and the growth exponent between
-consecutive sizes,
-log(t2/t1) / log(n2/n1) per behaviour and log(t2/t1) / log(L2/L1) per link (1 means
-linear). A last row, "(baseline)", times one dictionary look-up per link and no engine
-work at all: its growth is the machine's own (memory caches), to read the strategies'
-growth against. Strategies whose module does not exist yet are skipped; a strategy
-whose median exceeds ``--budget`` seconds is not run at larger sizes.
+For every size it builds one random propositional network (`random_network`) and, per
+repeat, a fresh world state (each proposition true with probability ½, drawn from the
+seed), so no decision is timed on a state an earlier one has seen. Every row times
+`BehaviourNetwork.decide` from zero activation with ``max_iterations=1``: the active links
+of the state, one iteration of spreading and the selection (which may select nothing at
+the threshold). The repeats are interleaved — repeat r times every row on state r, in an
+order rotated each repeat — and each row reports its median, so a noisy machine slows
+every row alike.
 
-Targets (issue 2, on the project's 2-core machine): maes at 1 000 behaviours at most
-5 ms per decision, at 10 000 at most 80 ms, growth no worse than linear in links.
+The first decision of a network (on a cold start: nothing shared from an earlier network)
+also builds what it keeps while its behaviours stay the same (the numpy backend's
+`arrays.LinkPool`, the python backend's `links.PropositionIndex`); it is reported apart,
+as `first ms`. A row per Maes-family strategy and backend (`maes` is the numpy backend,
+the default; `maes/python` the readable reference), and the other strategies.
+
+The "(baseline)" row times one dictionary look-up per active link of the same state and
+no engine work at all: the machine's own speed, measured in the same run. Targets are
+ratios to it (issue 10): one `maes` decision at most 2× the baseline at 1 000 and 10 000
+behaviours, its first decision at most 20×.
 """
 
 from __future__ import annotations
@@ -37,6 +41,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from app.engine.arrays import forget_shared_pools
 from app.engine.links import build_links, forget_shared_indexes
 from app.engine.model import Behaviour, Goal, WorldState
 from app.engine.network import BehaviourNetwork, Parameters
@@ -46,7 +51,11 @@ PRECONDITIONS = (1, 4)
 ADD = (1, 3)
 DELETE = (0, 2)
 GOALS = 5
-TARGETS_MS = {("maes", 1000): 5.0, ("maes", 10000): 80.0}
+TARGET_RATIOS = {("maes", 1000): 2.0, ("maes", 10000): 2.0}
+"""Median decision / median baseline, at most (issue 10)."""
+FIRST_RATIO = 20.0
+"""First decision / median baseline, at most, for the rows of `TARGET_RATIOS`."""
+MAES_FAMILY = ("maes", "tyrrell", "goal_division")
 
 
 @dataclass(frozen=True)
@@ -104,56 +113,84 @@ def available_strategies() -> list[Strategy]:
     return [s for s in Strategy if importlib.util.find_spec(f"app.engine.spreading.{s.value}")]
 
 
-def time_decision(
-    network: RandomNetwork, strategy: Strategy, repeats: int
-) -> tuple[float, float, int]:
-    """Seconds of the first decision, median seconds of the next ones, number of links.
+def fresh_states(network: RandomNetwork, count: int, seed: int) -> list[WorldState]:
+    """`count` world states over the network's vocabulary, each proposition true with
+    probability ½, from one `random.Random` seeded by `seed` (not the network's)."""
+    rng = random.Random(f"states-{seed}")
+    return [WorldState(p for p in network.vocabulary if rng.random() < 0.5) for _ in range(count)]
 
-    The first decision also builds what the network keeps while its behaviours stay the
-    same (`links.PropositionIndex`: the possible links and their numbers) and starts its
-    memo of goal-annotated links; it is reported apart. Every later decision starts from
-    zero activation and builds its active links, spreading plan and selection afresh.
-    """
+
+@dataclass
+class Row:
+    """One timed row: a strategy and backend (or the baseline) on one network."""
+
+    name: str
+    strategy: Strategy | None
+    options: dict[str, str]
+    engine: BehaviourNetwork | None = None
+    first: float | None = None
+    times: list[float] | None = None
+    links: int = 0
+
+
+def rows_for(strategies: Sequence[Strategy], backends: Sequence[str]) -> list[Row]:
+    """A row per strategy, and per backend for the Maes family; the baseline last."""
+    rows = []
+    for strategy in strategies:
+        if strategy.value in MAES_FAMILY:
+            for backend in backends:
+                name = strategy.value if backend == "numpy" else f"{strategy.value}/{backend}"
+                rows.append(Row(name, strategy, {"backend": backend}))
+        else:
+            rows.append(Row(strategy.value, strategy, {}))
+    rows.append(Row(BASELINE, None, {}))
+    return rows
+
+
+def first_decision(network: RandomNetwork, row: Row, state: WorldState) -> None:
+    """Time the row's first decision on a cold start, and keep its engine."""
+    assert row.strategy is not None
+    forget_shared_indexes()
+    forget_shared_pools()
+    gc.collect()
+    start = time.perf_counter()
     engine = BehaviourNetwork(
         network.behaviours,
         network.goals,
-        strategy=strategy,
+        strategy=row.strategy,
         params=Parameters(max_iterations=1),
+        options=row.options,
         seed=0,
     )
-    forget_shared_indexes()
+    engine.decide(state)
+    row.first = time.perf_counter() - start
+    row.engine = engine
+    row.times = []
+
+
+def time_decision(row: Row, state: WorldState) -> None:
+    """Time one decision of the row's engine on `state`, from zero activation."""
+    assert row.engine is not None and row.times is not None
+    row.engine.activation = {}
     start = time.perf_counter()
-    links = len(engine.decide(network.state).links)
-    first = time.perf_counter() - start
-    times = []
-    for _ in range(repeats):
-        engine.activation = {}
-        start = time.perf_counter()
-        engine.decide(network.state)
-        times.append(time.perf_counter() - start)
-    return first, statistics.median(times), links
+    row.engine.decide(state)
+    row.times.append(time.perf_counter() - start)
 
 
 BASELINE = "(baseline)"
 """Row name of the reference pass: one dictionary look-up per link, by target name."""
 
 
-def time_baseline(network: RandomNetwork, repeats: int) -> tuple[float, int]:
-    """Median seconds of one dictionary read per active link, and the number of links.
+def time_baseline(targets: Sequence[str], energy: dict[str, float]) -> float:
+    """Seconds of one dictionary read per active link (`targets`: their target names).
 
-    No engine work: the growth of this row between sizes is the machine's own (its
-    memory caches), against which the strategies' growth can be read.
+    No engine work: the machine's own speed, against which the strategies are read.
     """
-    links = build_links(network.behaviours, network.goals, network.state)
-    energy = {b.name: float(i) for i, b in enumerate(network.behaviours)}
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        total = 0.0
-        for link in links:
-            total += energy.get(link.target, 0.0)
-        times.append(time.perf_counter() - start)
-    return statistics.median(times), len(links)
+    start = time.perf_counter()
+    total = 0.0
+    for target in targets:
+        total += energy.get(target, 0.0)
+    return time.perf_counter() - start
 
 
 def growth(t1: float, t2: float, n1: int, n2: int) -> float | None:
@@ -164,50 +201,74 @@ def growth(t1: float, t2: float, n1: int, n2: int) -> float | None:
 
 
 def run(
-    sizes: Sequence[int], strategies: Sequence[Strategy], repeats: int, seed: int, budget: float
+    sizes: Sequence[int],
+    strategies: Sequence[Strategy],
+    repeats: int,
+    seed: int,
+    budget: float,
+    *,
+    backends: Sequence[str] = ("numpy", "python"),
 ) -> list[dict[str, object]]:
-    """One row per (strategy, size) measured.
+    """One result per (row, size) measured (module docstring).
 
-    Networks are made one size at a time (and collected before timing), so the garbage
-    collector of a small run does not also walk the objects of a large one.
+    A row whose median exceeds `budget` seconds is not run at larger sizes.
     """
-    rows: list[dict[str, object]] = []
+    results: list[dict[str, object]] = []
     previous: dict[str, tuple[int, int, float]] = {}
     stopped: set[str] = set()
     for n in sizes:
         network = random_network(n, seed)
-        for name in [*(s.value for s in strategies), BASELINE]:
-            if name in stopped:
-                continue
-            gc.collect()
-            if name == BASELINE:
-                first, (seconds, links) = None, time_baseline(network, repeats)
-            else:
-                first_s, seconds, links = time_decision(network, Strategy(name), repeats)
-                first = first_s * 1e3
-            row: dict[str, object] = {
-                "strategy": name,
+        states = fresh_states(network, repeats + 1, seed)
+        rows = [r for r in rows_for(strategies, backends) if r.name not in stopped]
+        energy = {b.name: float(i) for i, b in enumerate(network.behaviours)}
+        targets = []
+        for state in states:
+            links = build_links(network.behaviours, network.goals, state)
+            targets.append([link.target for link in links])
+        for row in rows:
+            row.links = len(targets[0])  # every row decides on the same active links
+            if row.strategy is not None:
+                first_decision(network, row, states[0])
+        baseline = next(r for r in rows if r.strategy is None)
+        baseline.times = []
+        gc.collect()
+        for r in range(1, repeats + 1):
+            shift = r % len(rows)
+            for row in rows[shift:] + rows[:shift]:
+                if row.strategy is None:
+                    baseline.times.append(time_baseline(targets[r], energy))
+                else:
+                    time_decision(row, states[r])
+        base = statistics.median(baseline.times)
+        for row in rows:
+            assert row.times is not None
+            seconds = statistics.median(row.times)
+            result: dict[str, object] = {
+                "strategy": row.name,
                 "behaviours": n,
-                "links": links,
-                "first_ms": first,
+                "links": row.links,
+                "first_ms": row.first * 1e3 if row.first is not None else None,
                 "median_ms": seconds * 1e3,
-                "us_per_link": seconds * 1e6 / links if links else None,
+                "ratio": seconds / base if base > 0 else None,
+                "first_ratio": row.first / base if row.first is not None and base > 0 else None,
+                "us_per_link": seconds * 1e6 / row.links if row.links else None,
                 "growth_per_behaviour": None,
                 "growth_per_link": None,
-                "target_ms": TARGETS_MS.get((name, n)),
+                "target_ratio": TARGET_RATIOS.get((row.name, n)),
             }
-            if name in previous:
-                n1, l1, t1 = previous[name]
-                row["growth_per_behaviour"] = growth(t1, seconds, n1, n)
-                row["growth_per_link"] = growth(t1, seconds, l1, links)
-            rows.append(row)
-            previous[name] = (n, links, seconds)
+            if row.name in previous:
+                n1, l1, t1 = previous[row.name]
+                result["growth_per_behaviour"] = growth(t1, seconds, n1, n)
+                result["growth_per_link"] = growth(t1, seconds, l1, row.links)
+            results.append(result)
+            previous[row.name] = (n, row.links, seconds)
             if seconds > budget:
-                stopped.add(name)
-        del network
-    order = {name: i for i, name in enumerate([*(s.value for s in strategies), BASELINE])}
-    rows.sort(key=lambda r: (order[str(r["strategy"])], int(str(r["behaviours"]))))
-    return rows
+                stopped.add(row.name)
+            row.engine = None
+        del network, states, targets
+    order = {row.name: i for i, row in enumerate(rows_for(strategies, backends))}
+    results.sort(key=lambda r: (order[str(r["strategy"])], int(str(r["behaviours"]))))
+    return results
 
 
 def _fmt(value: object, spec: str) -> str:
@@ -217,28 +278,29 @@ def _fmt(value: object, spec: str) -> str:
 def print_table(rows: Sequence[dict[str, object]], repeats: int, seed: int) -> None:
     print(
         f"One decision = build links + 1 spreading iteration (max_iterations=1) + select, "
-        f"from zero activation; median of {repeats} after a first decision (shown apart: it "
-        f"also builds the network's proposition index); network seed {seed}, "
-        f"Python {sys.version.split()[0]}, garbage collector on."
+        f"from zero activation, on a fresh random state per repeat; median of {repeats} "
+        f"interleaved repeats; first = the first decision on a cold start; × = ratio to "
+        f"the (baseline) median of the same size in this run; network seed {seed}, "
+        f"Python {sys.version.split()[0]}."
     )
     header = (
-        f"{'strategy':<14}{'behaviours':>11}{'links':>9}{'first ms':>10}{'median ms':>11}"
-        f"{'µs/link':>9}{'growth/n':>10}{'growth/link':>13}  target (median)"
+        f"{'strategy':<22}{'behaviours':>11}{'links':>8}{'first ms':>10}{'first ×':>9}"
+        f"{'median ms':>11}{'×':>7}{'growth/link':>13}  target"
     )
     print(header)
     print("-" * len(header))
     for r in rows:
-        target = r["target_ms"]
+        target = r["target_ratio"]
         verdict = ""
         if isinstance(target, float):
-            median = r["median_ms"]
-            assert isinstance(median, float)
-            verdict = f"≤ {target:g} ms: {'met' if median <= target else 'MISSED'}"
+            ratio, first = r["ratio"], r["first_ratio"]
+            assert isinstance(ratio, float) and isinstance(first, float)
+            ok = ratio <= target and first <= FIRST_RATIO
+            verdict = f"≤ {target:g}×, first ≤ {FIRST_RATIO:g}×: {'met' if ok else 'MISSED'}"
         print(
-            f"{r['strategy']!s:<14}{r['behaviours']!s:>11}{r['links']!s:>9}"
-            f"{_fmt(r['first_ms'], '.2f'):>10}"
-            f"{_fmt(r['median_ms'], '.3f'):>11}{_fmt(r['us_per_link'], '.2f'):>9}"
-            f"{_fmt(r['growth_per_behaviour'], '.2f'):>10}"
+            f"{r['strategy']!s:<22}{r['behaviours']!s:>11}{r['links']!s:>8}"
+            f"{_fmt(r['first_ms'], '.1f'):>10}{_fmt(r['first_ratio'], '.1f'):>9}"
+            f"{_fmt(r['median_ms'], '.3f'):>11}{_fmt(r['ratio'], '.2f'):>7}"
             f"{_fmt(r['growth_per_link'], '.2f'):>13}  {verdict}"
         )
 
@@ -247,6 +309,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", default="10,100,1000,10000", help="comma-separated")
     parser.add_argument("--strategies", default=None, help="comma-separated; default: all")
+    parser.add_argument(
+        "--backends", default="numpy,python", help="comma-separated, for the Maes family"
+    )
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument(
@@ -262,11 +327,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         wanted = list(Strategy)
     skipped = [s.value for s in wanted if s not in present]
     strategies = [s for s in wanted if s in present]
-    rows = run(sizes, strategies, args.repeats, args.seed, args.budget)
+    backends = [b.strip() for b in args.backends.split(",") if b.strip()]
+    rows = run(sizes, strategies, args.repeats, args.seed, args.budget, backends=backends)
     if args.json:
         document = {
-            "decision": "build links + 1 spreading iteration (max_iterations=1) + select",
-            "first_decision": "also builds links.PropositionIndex, kept by the network",
+            "decision": "build links + 1 spreading iteration (max_iterations=1) + select, "
+            "fresh random state per repeat",
+            "first_decision": "cold start: also builds arrays.LinkPool / links.PropositionIndex",
+            "ratio": "median / (baseline) median of the same size, same run",
             "repeats": args.repeats,
             "seed": args.seed,
             "python": sys.version.split()[0],

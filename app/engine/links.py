@@ -16,66 +16,40 @@ from __future__ import annotations
 import threading
 from collections import OrderedDict, defaultdict
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field
 
-from app.engine.model import Behaviour, Goal, WorldState
+from app.engine.annotation import (
+    acyclic_goal_counts,
+    annotate_active,
+    annotate_goals,
+    goals_by_behaviour,
+    strongly_connected_components,
+)
+from app.engine.model import Behaviour, Goal, Link, WorldState, new_link
 from app.engine.vocabulary import LinkType
+
+__all__ = [
+    "LINK_KINDS",
+    "Link",
+    "LinkFamilies",
+    "LinkRows",
+    "LinkTable",
+    "PropositionIndex",
+    "acyclic_goal_counts",
+    "annotate_goals",
+    "build_link_table",
+    "build_links",
+    "explicit_links",
+    "goals_by_behaviour",
+    "strongly_connected_components",
+]
 
 _BEHAVIOUR_LINKS = (LinkType.PREDECESSOR, LinkType.SUCCESSOR, LinkType.CONFLICTOR)
 
 
-@dataclass(frozen=True, slots=True)
-class Link:
-    """One active link. `proposition` is None for explicitly given links (§4.2, §4.3)."""
-
-    type: LinkType
-    source: str
-    target: str
-    proposition: str | None = None
-    goals: frozenset[str] = field(default=frozenset(), compare=False)
-
-    @property
-    def excitatory(self) -> bool:
-        """Conflictor and protected-goal links inhibit; every other type excites."""
-        return self.type not in (LinkType.CONFLICTOR, LinkType.PROTECTED_GOAL)
-
-    def as_dict(self) -> dict[str, object]:
-        """Plain data for JSON output."""
-        return {
-            "type": self.type.value,
-            "source": self.source,
-            "target": self.target,
-            "proposition": self.proposition,
-            "goals": sorted(self.goals),
-        }
-
-
 LINK_KINDS: tuple[LinkType, ...] = tuple(LinkType)
-"""Link types by code, the codes of `LinkTable.kinds`."""
+"""Link types by code, the codes of `LinkRows.kind`."""
 _KIND = {t: i for i, t in enumerate(LINK_KINDS)}
-
-_SET_SLOTS = tuple(
-    getattr(Link, name).__set__ for name in ("type", "source", "target", "proposition", "goals")
-)
-
-
-def _new_link(
-    link_type: LinkType, source: str, target: str, proposition: str | None, goals: frozenset[str]
-) -> Link:
-    """A `Link` made through its slot descriptors, without the frozen dataclass `__init__`.
-
-    The same object as ``Link(...)`` (whose `__init__` validates nothing) at half the
-    cost; the engine makes tens of thousands of them for large networks (benchmarks/).
-    """
-    link = object.__new__(Link)
-    set_type, set_source, set_target, set_proposition, set_goals = _SET_SLOTS
-    set_type(link, link_type)
-    set_source(link, source)
-    set_target(link, target)
-    set_proposition(link, proposition)
-    set_goals(link, goals)
-    return link
-
 
 _Segment = tuple[
     tuple[Link, ...], tuple[int, ...], tuple[int, ...], tuple[int, ...], tuple[int, ...]
@@ -123,7 +97,8 @@ class PropositionIndex:
     """How many link objects `preconditions` and `effects` hold."""
     helpers: tuple[tuple[tuple[str, tuple[int, ...]], ...], ...] = ()
     """Per behaviour A, per precondition X some other behaviour adds: (X, their positions),
-    the predecessor links A has while X is false (for the goal walk of `_annotate`)."""
+    the predecessor links A has while X is false (for the goal walk of
+    `annotation.annotate_active`)."""
     annotated: dict[frozenset[str], dict[int, Link]] = field(
         default_factory=dict, repr=False, compare=False
     )
@@ -161,7 +136,7 @@ class PropositionIndex:
                 return None
             n = len(kept)
             return (
-                tuple(_new_link(link_type, names[i], names[j], label, empty) for j in kept),
+                tuple(new_link(link_type, names[i], names[j], label, empty) for j in kept),
                 (_KIND[link_type],) * n,
                 (i,) * n,
                 kept,
@@ -172,7 +147,7 @@ class PropositionIndex:
             tuple(
                 (
                     x,
-                    _new_link(LinkType.ENVIRONMENT, label, names[i], label, empty),
+                    new_link(LinkType.ENVIRONMENT, label, names[i], label, empty),
                     len(by_pre[x]),
                     segment(LinkType.CONFLICTOR, i, by_del.get(x, ()), label),
                     segment(LinkType.PREDECESSOR, i, by_add.get(x, ()), label),
@@ -257,41 +232,59 @@ def forget_shared_indexes() -> None:
 
 
 @dataclass(frozen=True)
-class LinkFamilies:
-    """Links grouped as a synchronous spreading step uses them, as parallel lists.
+class LinkRows:
+    """One family of links as a synchronous spreading step uses them: a struct of arrays.
 
-    Three families, entry i of each family's lists describing the same link: inputs
-    (environment, goal and protected-goal links: kind, target, N), spreading between
-    behaviours (predecessor and successor: kind, source, target, N) and conflictor links
-    (source, target, N). Nodes are numbered by whoever fills the lists; kinds are
-    positions in `LINK_KINDS`. `LinkTable` is these families as `build_link_table` makes
-    them; `spreading.maes` fills them from explicitly given links too.
+    Entry i of every list describes `links[i]`: its kind (position in `LINK_KINDS`),
+    source and target (node numbers of whoever fills the rows) and fan-out N. The lists
+    are filled only through `add` and `extend`, so they always stay the same length.
     """
 
-    input_links: list[Link]
-    input_kind: list[int]
-    input_target: list[int]
-    input_fan: list[int]
-    spread_links: list[Link]
-    spread_kind: list[int]
-    spread_source: list[int]
-    spread_target: list[int]
-    spread_fan: list[int]
-    conflict_links: list[Link]
-    conflict_source: list[int]
-    conflict_target: list[int]
-    conflict_fan: list[int]
+    links: list[Link] = field(default_factory=list)
+    kind: list[int] = field(default_factory=list)
+    source: list[int] = field(default_factory=list)
+    target: list[int] = field(default_factory=list)
+    fan: list[int] = field(default_factory=list)
 
-    @classmethod
-    def empty(cls) -> LinkFamilies:
-        """Families with every list empty, to be appended to."""
-        return cls(**{f.name: [] for f in fields(LinkFamilies)})
+    def add(self, link: Link, kind: int, source: int, target: int, fan: int) -> None:
+        self.links.append(link)
+        self.kind.append(kind)
+        self.source.append(source)
+        self.target.append(target)
+        self.fan.append(fan)
+
+    def extend(self, segment: _Segment) -> None:
+        """Append a `PropositionIndex` segment (links, kinds, sources, targets, fans)."""
+        links, kinds, sources, targets, fans = segment
+        self.links.extend(links)
+        self.kind.extend(kinds)
+        self.source.extend(sources)
+        self.target.extend(targets)
+        self.fan.extend(fans)
 
     def __len__(self) -> int:
-        return len(self.input_links) + len(self.spread_links) + len(self.conflict_links)
+        return len(self.links)
 
 
 @dataclass(frozen=True)
+class LinkFamilies:
+    """Links grouped as a synchronous spreading step uses them, one `LinkRows` each.
+
+    `inputs`: environment, goal and protected-goal links (source unused, -1);
+    `spread`: predecessor and successor links; `conflict`: conflictor links.
+    `LinkTable` is these families as `build_link_table` makes them; `coefficients`
+    fills them from explicitly given links too.
+    """
+
+    inputs: LinkRows = field(default_factory=LinkRows)
+    spread: LinkRows = field(default_factory=LinkRows)
+    conflict: LinkRows = field(default_factory=LinkRows)
+
+    def __len__(self) -> int:
+        return len(self.inputs) + len(self.spread) + len(self.conflict)
+
+
+@dataclass(frozen=True, kw_only=True)
 class LinkTable(LinkFamilies):
     """The links of `build_link_table` grouped as a synchronous spreading step uses them.
 
@@ -326,10 +319,10 @@ def build_links(
     Cost is linear in the number of active links: the state-independent part (which
     behaviours a proposition joins, the link objects themselves) is the index's, the
     goals of figure 4-4 are then worked out from the active predecessor links
-    (`_annotate`, the closed form of `goals_by_behaviour`) and only the links that carry
-    goals are replaced, by copies with them (kept by the index for later decisions that
-    give the same link the same goals). The result equals ``annotate_goals`` applied to
-    the unannotated links.
+    (`annotation.annotate_active`, the closed form of `goals_by_behaviour`) and only
+    the links that carry goals are replaced, by copies with them (kept by the index
+    for later decisions that give the same link the same goals). The result equals
+    ``annotate_goals`` applied to the unannotated links.
     """
     return build_link_table(behaviours, goals, state, index)[0]
 
@@ -345,26 +338,8 @@ def build_link_table(
         index = PropositionIndex.of(behaviours)
     true = state.keys
     links: list[Link] = []
-    input_links: list[Link] = []
-    input_kind: list[int] = []
-    input_target: list[int] = []
-    input_fan: list[int] = []
-    spread_links: list[Link] = []
-    spread_kind: list[int] = []
-    spread_source: list[int] = []
-    spread_target: list[int] = []
-    spread_fan: list[int] = []
-    conflict_links: list[Link] = []
-    conflict_source: list[int] = []
-    conflict_target: list[int] = []
-    conflict_fan: list[int] = []
+    inputs, spread, conflict = LinkRows(), LinkRows(), LinkRows()
     keep, add_links = links.append, links.extend
-    in_links, in_kind = input_links.append, input_kind.append
-    in_target, in_fan = input_target.append, input_fan.append
-    sp_links, sp_kind, sp_source = spread_links.extend, spread_kind.extend, spread_source.extend
-    sp_target, sp_fan = spread_target.extend, spread_fan.extend
-    cf_links, cf_source = conflict_links.extend, conflict_source.extend
-    cf_target, cf_fan = conflict_target.extend, conflict_fan.extend
     environment_kind = _KIND[LinkType.ENVIRONMENT]
     starts: list[int] = []  # where each behaviour's links begin in `links`
     successor_runs: list[tuple[int, tuple[int, ...]]] = []  # (start, target positions)
@@ -376,39 +351,22 @@ def build_link_table(
         for x, environment, sharing, conflictors, predecessors in entries:
             if x in true:
                 keep(environment)
-                in_links(environment)
-                in_kind(environment_kind)
-                in_target(i)
-                in_fan(sharing)
+                inputs.add(environment, environment_kind, -1, i, sharing)
                 if conflictors is not None:
-                    segment_links, _kinds, segment_sources, segment_targets, fans = conflictors
-                    add_links(segment_links)
-                    cf_links(segment_links)
-                    cf_source(segment_sources)
-                    cf_target(segment_targets)
-                    cf_fan(fans)
+                    add_links(conflictors[0])
+                    conflict.extend(conflictors)
             else:
                 executable = False
                 if predecessors is not None:
-                    segment_links, kinds, segment_sources, segment_targets, fans = predecessors
-                    add_links(segment_links)
-                    sp_links(segment_links)
-                    sp_kind(kinds)
-                    sp_source(segment_sources)
-                    sp_target(segment_targets)
-                    sp_fan(fans)
+                    add_links(predecessors[0])
+                    spread.extend(predecessors)
         if executable:
             runnable.append(i)
             for x, successors in effects[i]:
                 if x not in true:
-                    segment_links, kinds, segment_sources, segment_targets, fans = successors
-                    successor_runs.append((len(links), segment_targets))
-                    add_links(segment_links)
-                    sp_links(segment_links)
-                    sp_kind(kinds)
-                    sp_source(segment_sources)
-                    sp_target(segment_targets)
-                    sp_fan(fans)
+                    successor_runs.append((len(links), successors[3]))
+                    add_links(successors[0])
+                    spread.extend(successors)
     starts.append(len(links))
     seeds: dict[str, tuple[int, ...]] = {}
     for g in goals:
@@ -420,264 +378,26 @@ def build_link_table(
         kind = _KIND[link_type]
         receivers = (index.by_del if protected else index.by_add).get(g.key, ())
         for j in receivers:
-            link = _new_link(link_type, g.name, index.names[j], g.condition, own)
+            link = new_link(link_type, g.name, index.names[j], g.condition, own)
             keep(link)
-            in_links(link)
-            in_kind(kind)
-            in_target(j)
-            in_fan(len(receivers))
+            inputs.add(link, kind, -1, j, len(receivers))
         if receivers and not protected:
             seeds[g.name] = seeds.get(g.name, ()) + receivers
     if seeds:
-        _annotate(links, starts, seeds, index=index, true=true, successor_runs=successor_runs)
+        annotate_active(links, starts, seeds, index=index, true=true, successor_runs=successor_runs)
     table = LinkTable(
         index=index,
-        input_links=input_links,
-        input_kind=input_kind,
-        input_target=input_target,
-        input_fan=input_fan,
-        spread_links=spread_links,
-        spread_kind=spread_kind,
-        spread_source=spread_source,
-        spread_target=spread_target,
-        spread_fan=spread_fan,
-        conflict_links=conflict_links,
-        conflict_source=conflict_source,
-        conflict_target=conflict_target,
-        conflict_fan=conflict_fan,
+        inputs=inputs,
+        spread=spread,
+        conflict=conflict,
         executable=frozenset([index.names[i] for i in runnable]),
     )
     return tuple(links), table
 
 
-def _annotate(
-    links: list[Link],
-    starts: list[int],
-    seeds: Mapping[str, tuple[int, ...]],
-    *,
-    index: PropositionIndex,
-    true: frozenset[str],
-    successor_runs: list[tuple[int, tuple[int, ...]]],
-) -> None:
-    """Replace in `links` every link that carries goals by a copy carrying them (fig. 4-4).
-
-    goals(T) ∋ Y for each goal link Y → T; goals(B) ⊇ goals(A) for each active
-    predecessor link A → B, i.e. for each other B adding a false precondition of A.
-    The links of behaviour A lie in links[starts[A]:starts[A + 1]]: environment,
-    predecessor and conflictor links there carry goals(A); successor links (the runs in
-    `successor_runs`) carry goals(target). A depth-first walk per goal that stops at
-    behaviours already carrying it, so loops (§4.3) terminate. The index's own link
-    objects are never changed; the copies are kept in `index.annotated`.
-    """
-    helpers = index.helpers
-    reached: dict[int, set[str]] = {}
-    for goal, seed_targets in seeds.items():
-        frontier = list(seed_targets)
-        while frontier:
-            node = frontier.pop()
-            carried = reached.get(node)
-            if carried is None:
-                carried = reached[node] = set()
-            elif goal in carried:
-                continue
-            carried.add(goal)
-            for x, achievers in helpers[node]:
-                if x not in true:
-                    frontier.extend(achievers)
-    served: dict[int, frozenset[str]] = {}
-    shared: dict[frozenset[str], frozenset[str]] = {}
-    successor = LinkType.SUCCESSOR
-    annotated, spans = index.annotated, index.annotated_spans
-    if sum(len(copies) for copies in annotated.values()) > 4 * index.pool_size:
-        annotated.clear()
-    if sum(len(by_node) for by_node in spans.values()) > 4 * len(index.behaviours):
-        spans.clear()
-    for node, goal_names in reached.items():
-        goal_set = frozenset(goal_names)
-        goal_set = served[node] = shared.setdefault(goal_set, goal_set)
-        by_node = spans.get(goal_set)
-        if by_node is None:
-            by_node = spans[goal_set] = {}
-        begin, end = starts[node], starts[node + 1]
-        pooled = links[begin:end]
-        seen = by_node.get(node)
-        if seen is not None and seen[0] == pooled:  # the same pooled links as last time
-            links[begin:end] = seen[1]
-            continue
-        copies = [
-            link
-            if link.type is successor
-            else _new_link(link.type, link.source, link.target, link.proposition, goal_set)
-            for link in pooled
-        ]
-        by_node[node] = (pooled, copies)
-        links[begin:end] = copies
-    for begin, targets in successor_runs:
-        for k, target in enumerate(targets, begin):
-            target_goals = served.get(target)
-            if target_goals is not None:
-                link = links[k]
-                by_id = annotated.get(target_goals)
-                if by_id is None:
-                    by_id = annotated[target_goals] = {}
-                links[k] = by_id.get(id(link)) or _remember_copy(by_id, link, target_goals)
-
-
-def _remember_copy(copies: dict[int, Link], link: Link, goals: frozenset[str]) -> Link:
-    """`link` with `goals`, kept in `copies` under the pooled link's id."""
-    copy = copies[id(link)] = _new_link(
-        link.type, link.source, link.target, link.proposition, goals
-    )
-    return copy
-
-
-def _served_goals(
-    seeds: Mapping[str, Iterable[str]], helpers: Mapping[str, Sequence[str]]
-) -> dict[str, frozenset[str]]:
-    """goals(T) ∋ Y for every goal link Y → T; goals(B) ⊇ goals(A) for each predecessor A → B.
-
-    `seeds` maps a goal to the targets of its goal links, `helpers` a behaviour to the
-    targets of its predecessor links. A breadth-first walk per goal that stops at
-    behaviours already carrying the goal, so loops (§4.3) terminate.
-    """
-    reached: dict[str, set[str]] = defaultdict(set)
-    for goal, targets in seeds.items():
-        frontier = list(targets)
-        while frontier:
-            node = frontier.pop()
-            carried = reached[node]
-            if goal in carried:
-                continue
-            carried.add(goal)
-            frontier.extend(helpers.get(node, ()))
-    return {node: frozenset(gs) for node, gs in reached.items()}
-
-
 def explicit_links(spec: Iterable[tuple[LinkType, str, str]]) -> tuple[Link, ...]:
     """Links given directly between named nodes (the abstract networks of §4.2, §4.3)."""
     return annotate_goals([Link(t, s, d) for t, s, d in spec])
-
-
-def goals_by_behaviour(links: Iterable[Link]) -> dict[str, frozenset[str]]:
-    """The goals each behaviour can help achieve: figure 4-4's recursion in closed form.
-
-    goals(T) ∋ Y for every goal link Y → T, and goals(B) ⊇ goals(A) for every
-    predecessor link A → B (B helps A, so B serves A's goals). Computed by a
-    breadth-first walk per goal that stops at behaviours already carrying the goal,
-    so loops (§4.3) terminate.
-    """
-    successors: dict[str, list[str]] = defaultdict(list)
-    seeds: dict[str, list[str]] = defaultdict(list)
-    for link in links:
-        if link.type is LinkType.PREDECESSOR:
-            successors[link.source].append(link.target)
-        elif link.type is LinkType.GOAL:
-            seeds[link.source].append(link.target)
-    return _served_goals(seeds, successors)
-
-
-def annotate_goals(links: Iterable[Link]) -> tuple[Link, ...]:
-    """Each link with the goals it contributes to (figure 4-4).
-
-    goal / protected goal Y → A: {Y}; predecessor and conflictor A → B and
-    environment X → A: goals(A); successor A → B: goals(B), since A helps B.
-    The thesis' pseudocode walks predecessor and conflictor links alike; a conflictor's
-    target does not serve the goal, so the walk recurses only along predecessor links
-    and conflictor links are annotated with their source's goals.
-    """
-    links = list(links)
-    served = goals_by_behaviour(links)
-    empty: frozenset[str] = frozenset()
-    out: list[Link] = []
-    for link in links:
-        if link.type in (LinkType.GOAL, LinkType.PROTECTED_GOAL):
-            goals = frozenset((link.source,))
-        elif link.type is LinkType.SUCCESSOR:
-            goals = served.get(link.target, empty)
-        elif link.type is LinkType.ENVIRONMENT:
-            goals = served.get(link.target, empty)
-        else:
-            goals = served.get(link.source, empty)
-        out.append(replace(link, goals=goals) if goals != link.goals else link)
-    return tuple(out)
-
-
-def acyclic_goal_counts(links: Iterable[Link]) -> dict[str, int]:
-    """G of eq. (4)/(5): the number of goals a behaviour can achieve, not counted around loops.
-
-    Like `goals_by_behaviour`, but goal membership is not carried along predecessor
-    links inside a loop (a strongly connected component): energy circulating in a loop
-    is no evidence that a node serves more goals. This is what the published numbers of
-    tables 4-1 to 4-5 require (see shared/reference/thesis-tables.md: B8 must have G ≤ 1).
-    """
-    links = list(links)
-    graph: dict[str, list[str]] = defaultdict(list)
-    goals: dict[str, set[str]] = defaultdict(set)
-    nodes: set[str] = set()
-    for link in links:
-        if link.type is LinkType.PREDECESSOR:
-            graph[link.source].append(link.target)
-            nodes.update((link.source, link.target))
-        elif link.type is LinkType.GOAL:
-            goals[link.target].add(link.source)
-            nodes.add(link.target)
-    component = strongly_connected_components(nodes, graph)
-    # Components come out of Tarjan's algorithm in reverse topological order.
-    order = sorted(nodes, key=lambda n: -component[n])
-    for node in order:
-        for nxt in graph.get(node, ()):
-            if component[nxt] != component[node]:
-                goals[nxt] |= goals[node]
-    return {n: len(goals[n]) for n in nodes}
-
-
-def strongly_connected_components(
-    nodes: Iterable[str], graph: Mapping[str, Sequence[str]]
-) -> dict[str, int]:
-    """Tarjan's algorithm, iterative; returns node → component number.
-
-    Components are numbered in reverse topological order of the condensation: an edge
-    between components goes from a higher number to a lower one.
-    """
-    index: dict[str, int] = {}
-    low: dict[str, int] = {}
-    on_stack: set[str] = set()
-    stack: list[str] = []
-    component: dict[str, int] = {}
-    counter = 0
-    components = 0
-    for root in sorted(nodes):
-        if root in index:
-            continue
-        work: list[tuple[str, int]] = [(root, 0)]
-        while work:
-            node, i = work.pop()
-            if i == 0:
-                index[node] = low[node] = counter
-                counter += 1
-                stack.append(node)
-                on_stack.add(node)
-            edges = graph.get(node, ())
-            if i < len(edges):
-                work.append((node, i + 1))
-                nxt = edges[i]
-                if nxt not in index:
-                    work.append((nxt, 0))
-                elif nxt in on_stack:
-                    low[node] = min(low[node], index[nxt])
-                continue
-            if work:
-                parent = work[-1][0]
-                low[parent] = min(low[parent], low[node])
-            if low[node] == index[node]:
-                while True:
-                    member = stack.pop()
-                    on_stack.discard(member)
-                    component[member] = components
-                    if member == node:
-                        break
-                components += 1
-    return component
 
 
 def behaviour_link_types() -> tuple[LinkType, ...]:

@@ -1,4 +1,4 @@
-"""Propositions, behaviours, goals and the world state (§2.2.4.2.1).
+"""Propositions, behaviours, goals, the world state (§2.2.4.2.1) and links (§2.2.4.2).
 
 Propositions are plain strings compared after normalisation: white space collapsed
 and case folded, so that "Near  eggs" and "near Eggs" name the same fact. Each object
@@ -11,7 +11,7 @@ from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from app.engine.vocabulary import GoalStatus
+from app.engine.vocabulary import GoalStatus, LinkType
 
 
 def normalise(proposition: str) -> str:
@@ -156,3 +156,56 @@ class WorldState(Mapping[str, str]):
     def without(self, *propositions: str) -> WorldState:
         """This state with the given propositions made false."""
         return self.apply((), propositions)
+
+
+@dataclass(frozen=True, slots=True)
+class Link:
+    """One active link. `proposition` is None for explicitly given links (§4.2, §4.3).
+
+    Energy (or inhibition) flows from `source` to `target`; `goals` are the goals the
+    link contributes to (figure 4-4).
+    """
+
+    type: LinkType
+    source: str
+    target: str
+    proposition: str | None = None
+    goals: frozenset[str] = field(default=frozenset(), compare=False)
+
+    @property
+    def excitatory(self) -> bool:
+        """Conflictor and protected-goal links inhibit; every other type excites."""
+        return self.type not in (LinkType.CONFLICTOR, LinkType.PROTECTED_GOAL)
+
+    def as_dict(self) -> dict[str, object]:
+        """Plain data for JSON output."""
+        return {
+            "type": self.type.value,
+            "source": self.source,
+            "target": self.target,
+            "proposition": self.proposition,
+            "goals": sorted(self.goals),
+        }
+
+
+_SET_SLOTS = tuple(
+    getattr(Link, name).__set__ for name in ("type", "source", "target", "proposition", "goals")
+)
+
+
+def new_link(
+    link_type: LinkType, source: str, target: str, proposition: str | None, goals: frozenset[str]
+) -> Link:
+    """A `Link` made through its slot descriptors, without the frozen dataclass `__init__`.
+
+    The same object as ``Link(...)`` (whose `__init__` validates nothing) at half the
+    cost; the engine makes tens of thousands of them for large networks (benchmarks/).
+    """
+    link = object.__new__(Link)
+    set_type, set_source, set_target, set_proposition, set_goals = _SET_SLOTS
+    set_type(link, link_type)
+    set_source(link, source)
+    set_target(link, target)
+    set_proposition(link, proposition)
+    set_goals(link, goals)
+    return link

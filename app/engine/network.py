@@ -12,153 +12,32 @@ from __future__ import annotations
 
 import random
 from collections import defaultdict
-from collections.abc import Collection, Iterable, Mapping, Sequence
+from collections.abc import Callable, Collection, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from functools import cached_property
+from typing import TYPE_CHECKING, Any
 
-from app.engine.links import Link, LinkTable, PropositionIndex, build_link_table, explicit_links
+from app.engine.links import Link, PropositionIndex, build_link_table, explicit_links
 from app.engine.model import Behaviour, Goal, WorldState
-from app.engine.selection import apply_reset, commitment_bonus, select
-from app.engine.spreading import get_spreader
+from app.engine.options import Backend, MaesOptions, SelectionOptions
+from app.engine.selection import TIE_TOLERANCE, apply_reset, choose, commitment_bonus, select
+from app.engine.spreading import MAES_FAMILY, get_spreader, strategy_options
+from app.engine.view import Contributions, NetworkView, Parameters, Spreader, SpreadStep
 from app.engine.vocabulary import LinkType, ResetPolicy, Strategy
 
+if TYPE_CHECKING:
+    from app.engine.arrays import LinkPool
 
-@dataclass(frozen=True)
-class Parameters:
-    """Global parameters of §2.2.4.2.4 (defaults: Maes 1989's example values).
-
-    phi (φ) weights environment input and successor links, gamma (γ) goal input and
-    predecessor links, delta (δ) protected-goal input and conflictor links; theta (θ)
-    is the initial threshold and pi (π) the mean activation after normalisation.
-    """
-
-    phi: float = 20.0
-    gamma: float = 70.0
-    delta: float = 50.0
-    theta: float = 45.0
-    pi: float = 20.0
-    threshold_decay: float = 0.1
-    max_iterations: int = 100
-
-
-@dataclass(frozen=True)
-class NetworkView:
-    """What a spreading strategy sees: the network of one world state, indexed.
-
-    The per-type link indexes (`outgoing`, `incoming`) are built on first use, and
-    `memo` holds what a strategy computes once per view (e.g. its per-link coefficients),
-    so that many iterations on one view pay for that work once, and a strategy that
-    needs neither pays nothing.
-    """
-
-    behaviours: Mapping[str, Behaviour]
-    goals: Mapping[str, Goal]
-    state: WorldState
-    links: tuple[Link, ...]
-    executable: frozenset[str]
-    order: tuple[str, ...]
-    """Behaviour names in declaration order (the deterministic tie-break)."""
-    table: LinkTable | None = field(default=None, repr=False, compare=False)
-    """The links as a `LinkTable` when they were built from propositions, else None."""
-    memo: dict[str, Any] = field(default_factory=dict, init=False, repr=False, compare=False)
-    """Scratch space for strategies, keyed by a name of the strategy's choosing."""
-
-    @classmethod
-    def build(
-        cls,
-        behaviours: Sequence[Behaviour],
-        goals: Sequence[Goal],
-        state: WorldState,
-        links: tuple[Link, ...],
-        executable: Iterable[str] | None = None,
-        *,
-        table: LinkTable | None = None,
-    ) -> NetworkView:
-        if executable is None and table is not None:
-            executable = table.executable
-        elif executable is None:
-            true = state.keys
-            executable = (b.name for b in behaviours if b.pre_keys <= true)
-        return cls(
-            behaviours={b.name: b for b in behaviours},
-            goals={g.name: g for g in goals},
-            state=state,
-            links=links,
-            executable=frozenset(executable),
-            order=tuple(b.name for b in behaviours),
-            table=table,
-        )
-
-    @property
-    def outgoing(self) -> Mapping[LinkType, Mapping[str, tuple[Link, ...]]]:
-        """link type → source → the links of that type leaving it, in link order."""
-        return self._indexes()[0]
-
-    @property
-    def incoming(self) -> Mapping[LinkType, Mapping[str, tuple[Link, ...]]]:
-        """link type → target → the links of that type entering it, in link order."""
-        return self._indexes()[1]
-
-    def _indexes(
-        self,
-    ) -> tuple[
-        Mapping[LinkType, Mapping[str, tuple[Link, ...]]],
-        Mapping[LinkType, Mapping[str, tuple[Link, ...]]],
-    ]:
-        cached = self.memo.get("network.indexes")
-        if cached is None:
-            out: dict[LinkType, dict[str, list[Link]]] = defaultdict(lambda: defaultdict(list))
-            inc: dict[LinkType, dict[str, list[Link]]] = defaultdict(lambda: defaultdict(list))
-            for link in self.links:
-                out[link.type][link.source].append(link)
-                inc[link.type][link.target].append(link)
-            cached = (
-                {t: {k: tuple(v) for k, v in d.items()} for t, d in out.items()},
-                {t: {k: tuple(v) for k, v in d.items()} for t, d in inc.items()},
-            )
-            self.memo["network.indexes"] = cached
-        return cached
-
-    def out_links(self, link_type: LinkType, node: str) -> tuple[Link, ...]:
-        """Links of `link_type` leaving `node`."""
-        return self.outgoing.get(link_type, {}).get(node, ())
-
-    def in_links(self, link_type: LinkType, node: str) -> tuple[Link, ...]:
-        """Links of `link_type` entering `node`."""
-        return self.incoming.get(link_type, {}).get(node, ())
-
-
-Contributions = Mapping[str, Mapping[tuple[LinkType, str], float]]
-"""behaviour → (link type, source node) → energy that link brought this iteration.
-
-A plain dict does; a strategy may also return a mapping that works its entries out when
-asked (see `app.engine.spreading.maes`), since a decision reads only the selected
-behaviour's.
-"""
-
-
-@dataclass
-class SpreadStep:
-    """The result of one iteration of spreading."""
-
-    activation: dict[str, float]
-    """The new activation of every node the strategy keeps (all behaviours at least)."""
-    contributions: Contributions = field(default_factory=dict)
-    packet_totals: dict[str, float] | None = None
-    """Total energy of the packets each behaviour holds (packets strategy only)."""
-
-
-class Spreader(Protocol):
-    """One iteration of a spreading strategy."""
-
-    def __call__(
-        self,
-        view: NetworkView,
-        activation: Mapping[str, float],
-        params: Parameters,
-        options: Mapping[str, Any],
-        rng: random.Random,
-    ) -> SpreadStep: ...
+__all__ = [
+    "BehaviourNetwork",
+    "Contribution",
+    "Contributions",
+    "Decision",
+    "NetworkView",
+    "Parameters",
+    "SpreadStep",
+    "Spreader",
+]
 
 
 @dataclass(frozen=True)
@@ -178,13 +57,15 @@ class Decision:
     """The outcome of one decision: who runs, everyone's energy, and why."""
 
     selected: str | None
-    energies: dict[str, float]
-    """Activation of every behaviour when the selection was made (before the reset)."""
-    links: tuple[Link, ...]
-    executable: frozenset[str]
-    threshold: float
+    energies: Mapping[str, float]
+    """Activation of every behaviour when the selection was made (before the reset); a
+    plain dict, or on the numpy backend an `arrays.ArrayActivation` read like one."""
+    link_source: Callable[[], tuple[Link, ...]] = field(repr=False, compare=False)
+    """Makes `links` when first read (the numpy backend spreads without link objects)."""
+    executable: frozenset[str] = frozenset()
+    threshold: float = 0.0
     """The threshold the selection was made at (after any lowering)."""
-    iterations: int
+    iterations: int = 0
     contributions: tuple[Contribution, ...] = ()
     """The selected behaviour's largest energy contributions, largest magnitude first."""
     packet_totals: dict[str, float] | None = None
@@ -193,10 +74,15 @@ class Decision:
     bonus: float = 0.0
     """The commitment bonus they had when the selection was made."""
 
+    @cached_property
+    def links(self) -> tuple[Link, ...]:
+        """Every active link of the decision's state, goal-annotated."""
+        return self.link_source()
+
     def as_dict(self) -> dict[str, object]:
         return {
             "selected": self.selected,
-            "energies": self.energies,
+            "energies": dict(self.energies),
             "executable": sorted(self.executable),
             "threshold": self.threshold,
             "iterations": self.iterations,
@@ -229,41 +115,72 @@ class BehaviourNetwork:
         self.strategy = Strategy(strategy)
         self.params = params or Parameters()
         self.options: dict[str, Any] = dict(options or {})
+        self.selection = SelectionOptions.of(self.options)
+        self.spread_options: Any = strategy_options(self.strategy, self.options)
+        """What the spreader takes: `MaesOptions` for the Maes family, else the mapping."""
         self.explicit = explicit_links(links) if links is not None else None
         self.rng = random.Random(seed)
         self.contribution_count = contribution_count
-        self.activation: dict[str, float] = {}
+        self.activation: Mapping[str, float] = {}
+        """Carried over between decisions; an `arrays.ArrayActivation` on the numpy backend."""
         self._spread = get_spreader(self.strategy)
-        self._proposition_index: tuple[PropositionIndex | None, tuple[Behaviour, ...]] = (None, ())
+        self._pool: LinkPool | None = None
 
     @property
     def reset_policy(self) -> ResetPolicy:
-        return ResetPolicy(self.options.get("reset", ResetPolicy.ZERO))
+        return self.selection.reset
+
+    @property
+    def uses_arrays(self) -> bool:
+        """Whether decisions spread on `arrays.LinkPool` (Maes family, backend numpy)."""
+        opts = self.spread_options
+        return (
+            self.strategy in MAES_FAMILY
+            and isinstance(opts, MaesOptions)
+            and opts.backend is Backend.NUMPY
+        )
 
     def view(self, state: WorldState) -> NetworkView:
-        """The indexed network of `state`: explicit links if given, else the active links."""
+        """The indexed network of `state`: explicit links if given, else the active links.
+
+        Built from lists, the state-independent part is made once per behaviour set and
+        shared (`PropositionIndex.shared`, or `arrays.LinkPool.shared` for the numpy
+        backend, which makes link objects only when something reads them).
+        """
         if self.explicit is not None:
-            executable = self.options.get("executable")
             return NetworkView.build(
-                self.behaviours,
-                self.goals,
-                state,
-                self.explicit,
-                executable if executable is not None else None,
+                self.behaviours, self.goals, state, self.explicit, self.selection.executable
             )
-        index, indexed = self._proposition_index
-        if index is None or indexed is not self.behaviours:
-            # The index depends on the behaviours only: shared while they stay the same.
-            index = PropositionIndex.shared(self.behaviours)
-            self._proposition_index = (index, self.behaviours)
-        links, table = build_link_table(self.behaviours, self.goals, state, index)
-        return NetworkView.build(self.behaviours, self.goals, state, links, table=table)
+        behaviours, goals = self.behaviours, self.goals
+
+        def link_source() -> tuple[tuple[Link, ...], Any]:
+            index = PropositionIndex.shared(behaviours)
+            return build_link_table(behaviours, goals, state, index)
+
+        if self.uses_arrays:
+            from app.engine.arrays import LinkPool
+
+            pool = self._pool
+            if pool is None or pool.behaviours is not behaviours:
+                pool = self._pool = LinkPool.shared(behaviours)
+            active = pool.activate(state)
+            return NetworkView(
+                behaviours=pool.by_name,
+                goals={g.name: g for g in goals},
+                state=state,
+                executable=active.executable_names(),
+                order=pool.names,
+                link_source=link_source,
+                arrays=active,
+            )
+        links, table = link_source()
+        return NetworkView.build(behaviours, goals, state, links, table=table)
 
     def spread(self, state: WorldState, iterations: int) -> dict[str, float]:
         """Energies after `iterations` of spreading, selecting and executing nothing."""
         view = self.view(state)
         for _ in range(iterations):
-            step = self._spread(view, self.activation, self.params, self.options, self.rng)
+            step = self._spread(view, self.activation, self.params, self.spread_options, self.rng)
             self.activation = step.activation
         return {name: self.activation.get(name, 0.0) for name in self._node_names(view)}
 
@@ -274,7 +191,7 @@ class BehaviourNetwork:
         `options.commitment` (see `app.engine.selection`); without the option it is ignored.
         """
         view = self.view(state)
-        strength = float(self.options.get("commitment", 0.0) or 0.0)
+        strength = self.selection.commitment
         committed = tuple(name for name in committed if name in view.executable)
         bonus = 0.0
         threshold = self.params.theta
@@ -285,15 +202,14 @@ class BehaviourNetwork:
         for iterations in range(1, self.params.max_iterations + 1):  # noqa: B007
             if iterations > 1:
                 threshold *= 1.0 - self.params.threshold_decay
-            step = self._spread(view, self.activation, self.params, self.options, self.rng)
+            step = self._spread(view, self.activation, self.params, self.spread_options, self.rng)
             self.activation = step.activation
             packet_totals = step.packet_totals
             history.append(step.contributions)
-            bonus = commitment_bonus(view, self.activation, committed, strength)
-            selected = select(view, self.activation, threshold, committed, bonus)
+            bonus, selected = self._select(view, threshold, committed, strength)
             if selected is not None:
                 break
-        energies = {name: self.activation.get(name, 0.0) for name in view.order}
+        energies = self._energies(view)
         contributions: tuple[Contribution, ...] = ()
         if selected is not None:
             totals: dict[tuple[LinkType, str], float] = defaultdict(float)
@@ -304,11 +220,11 @@ class BehaviourNetwork:
             contributions = tuple(
                 Contribution(t, s, a) for (t, s), a in ranked[: self.contribution_count]
             )
-            self.activation = apply_reset(self.reset_policy, self.activation, selected)
+            self.activation = self._reset(selected)
         return Decision(
             selected=selected,
             energies=energies,
-            links=view.links,
+            link_source=lambda: view.links,
             executable=view.executable,
             threshold=threshold,
             iterations=iterations,
@@ -318,8 +234,57 @@ class BehaviourNetwork:
             bonus=bonus,
         )
 
+    def _select(
+        self, view: NetworkView, threshold: float, committed: tuple[str, ...], strength: float
+    ) -> tuple[float, str | None]:
+        """The commitment bonus and the selected behaviour (`selection`), on arrays when
+        the view has them."""
+        active = view.arrays
+        if active is None:
+            bonus = commitment_bonus(view, self.activation, committed, strength)
+            return bonus, select(view, self.activation, threshold, committed, bonus)
+        from app.engine.arrays import candidates, largest_executable
+
+        bonus = (
+            strength * largest_executable(active, self.activation)
+            if strength > 0 and committed
+            else 0.0
+        )
+        found = candidates(
+            active,
+            self.activation,
+            threshold,
+            committed=committed,
+            bonus=bonus,
+            tolerance=TIE_TOLERANCE,
+        )
+        return bonus, choose(found, threshold)
+
+    def _energies(self, view: NetworkView) -> Mapping[str, float]:
+        from app.engine.arrays import ArrayActivation
+
+        if isinstance(self.activation, ArrayActivation) and view.arrays is not None:
+            return self.activation  # never changed in place: a reset makes a copy
+        return {name: self.activation.get(name, 0.0) for name in view.order}
+
+    def _reset(self, selected: str) -> Mapping[str, float]:
+        from app.engine.arrays import ArrayActivation
+
+        activation, policy = self.activation, self.reset_policy
+        if not isinstance(activation, ArrayActivation):
+            return apply_reset(policy, activation, selected)
+        if policy is ResetPolicy.ZERO:
+            return activation.with_value(selected, 0.0)
+        if policy is ResetPolicy.ALL:
+            return activation.filled(0.0)
+        if policy is ResetPolicy.MEAN:
+            return activation.with_value(selected, float(activation.array.mean()))
+        return activation
+
     def _node_names(self, view: NetworkView) -> list[str]:
         names = list(view.order)
+        if not view.explicit:
+            return names  # links made from lists join behaviours only
         seen = set(names)
         for link in view.links:
             for node in (link.source, link.target):

@@ -20,13 +20,10 @@ than κ times the largest energy still takes over. Activation itself is not chan
 
 from __future__ import annotations
 
-from collections.abc import Collection, Mapping
-from typing import TYPE_CHECKING
+from collections.abc import Collection, Iterable, Mapping
 
+from app.engine.view import NetworkView
 from app.engine.vocabulary import ResetPolicy
-
-if TYPE_CHECKING:
-    from app.engine.network import NetworkView
 
 TIE_TOLERANCE = 1e-9
 
@@ -55,14 +52,25 @@ def select(
 
     Committed behaviours compete with `bonus` added (see the module docstring).
     """
+    executable, get = view.executable, activation.get
+    return choose(
+        (
+            (name, get(name, 0.0) + (bonus if bonus and name in committed else 0.0))
+            for name in view.order
+            if name in executable
+        ),
+        threshold,
+    )
+
+
+def choose(competitors: Iterable[tuple[str, float]], threshold: float) -> str | None:
+    """The first of (name, energy) in declaration order with the highest energy ≥ θ.
+
+    Energies within `TIE_TOLERANCE` of each other tie, and a tie goes to the earlier.
+    """
     best: str | None = None
     best_energy = float("-inf")
-    for name in view.order:
-        if name not in view.executable:
-            continue
-        energy = activation.get(name, 0.0)
-        if bonus and name in committed:
-            energy += bonus
+    for name, energy in competitors:
         if energy + TIE_TOLERANCE < threshold:
             continue
         if energy > best_energy + TIE_TOLERANCE:

@@ -92,8 +92,20 @@ def test_main_when_json_then_one_row_per_strategy_and_size(
     assert [(r["strategy"], r["behaviours"]) for r in rows] == [
         ("maes", 10),
         ("maes", 20),
+        ("maes/python", 10),
+        ("maes/python", 20),
         ("(baseline)", 10),
         ("(baseline)", 20),
     ]
+    baseline = {r["behaviours"]: r["median_ms"] for r in rows if r["strategy"] == "(baseline)"}
+    for r in rows:  # ratios are to the baseline of the same size, in the same run
+        assert r["ratio"] == pytest.approx(r["median_ms"] / baseline[r["behaviours"]])
     assert all(r["links"] > 0 and r["median_ms"] > 0 for r in rows)
     assert rows[0]["growth_per_link"] is None and rows[1]["growth_per_link"] is not None
+
+
+def test_fresh_states_when_drawn_then_each_repeat_differs_and_seed_repeats_them() -> None:
+    network = bench.random_network(200, seed=0)
+    states = bench.fresh_states(network, 4, seed=0)
+    assert len({s.keys for s in states}) == 4  # no repeat decides on a state seen before
+    assert states == bench.fresh_states(network, 4, seed=0)

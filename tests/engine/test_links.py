@@ -328,32 +328,25 @@ def test_build_link_table_when_random_network_then_rows_describe_the_links(
     # N counts the links of one type from one source for one proposition; environment
     # links from one proposition spelt differently by two behaviours are one source.
     fan = Counter(key(k) for k in links)
+    t = table.inputs
     rows = [
         (LINK_KINDS[kind], link.source, names[target], n, link)
-        for link, kind, target, n in zip(
-            table.input_links, table.input_kind, table.input_target, table.input_fan, strict=True
-        )
+        for link, kind, target, n in zip(t.links, t.kind, t.target, t.fan, strict=True)
     ]
+    t = table.spread
     rows += [
         (LINK_KINDS[kind], names[source], names[target], n, link)
         for link, kind, source, target, n in zip(
-            table.spread_links,
-            table.spread_kind,
-            table.spread_source,
-            table.spread_target,
-            table.spread_fan,
-            strict=True,
+            t.links, t.kind, t.source, t.target, t.fan, strict=True
         )
     ]
+    t = table.conflict
     rows += [
         (CON, names[source], names[target], n, link)
-        for link, source, target, n in zip(
-            table.conflict_links,
-            table.conflict_source,
-            table.conflict_target,
-            table.conflict_fan,
-            strict=True,
+        for link, kind, source, target, n in zip(
+            t.links, t.kind, t.source, t.target, t.fan, strict=True
         )
+        if LINK_KINDS[kind] is CON
     ]
     assert Counter(row[4] for row in rows) == Counter(links)
     for link_type, source, target, n, link in rows:

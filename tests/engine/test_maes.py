@@ -424,11 +424,13 @@ def test_spread_with_rule_when_random_network_then_equals_maes_equations_read_li
         maes_conflicts=maes_conflicts,
     )
     options = {"normalise": False, "conflict_rule": "maes" if maes_conflicts else "plain"}
-    net = BehaviourNetwork(behaviours, goals, params=PARAMS)
-    with_table = net.view(state)
-    without_table = replace(with_table, table=None)  # the explicit-links code path
-    for view in (with_table, without_table):
-        result = spread_with_rule(view, activation, PARAMS, options, rule)
+    arrays = BehaviourNetwork(behaviours, goals, params=PARAMS).view(state)
+    python = BehaviourNetwork(behaviours, goals, params=PARAMS, options={"backend": "python"})
+    with_table = python.view(state)
+    # the explicit-links code path: the same links, without their table
+    without_table = NetworkView.build(behaviours, goals, state, with_table.links)
+    for view, backend in ((arrays, "numpy"), (with_table, "python"), (without_table, "numpy")):
+        result = spread_with_rule(view, activation, PARAMS, {**options, "backend": backend}, rule)
         assert result.activation == pytest.approx(expected, abs=1e-9)
 
 

@@ -1,37 +1,42 @@
 """Activation-spreading strategies, one module each, registered by name.
 
-Every strategy is a function with the `Spreader` signature of `app.engine.network`:
-one iteration of spreading on a `NetworkView`, returning a `SpreadStep`.
+Every strategy has the `Spreader` signature of `app.engine.view`: one iteration of
+spreading on a `NetworkView`, returning a `SpreadStep`. Only `app.engine.network`
+imports this package; the strategies import their data types from `app.engine.view`.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+import importlib
+from collections.abc import Mapping
+from typing import Any
 
+from app.engine.view import Spreader
 from app.engine.vocabulary import Strategy
 
-if TYPE_CHECKING:
-    from app.engine.network import Spreader
+_ENTRY_POINTS = {
+    Strategy.MAES: "app.engine.spreading.maes:spread_maes",
+    Strategy.TYRRELL: "app.engine.spreading.tyrrell:spread_tyrrell",
+    Strategy.GOAL_DIVISION: "app.engine.spreading.goal_division:spread_goal_division",
+    Strategy.SEQUENTIAL: "app.engine.spreading.sequential:spread_sequential",
+    Strategy.PACKETS: "app.engine.spreading.packets:spread_packets",
+}
+"""strategy → "module:attribute" of its spreading function (imported on first use)."""
+
+MAES_FAMILY = frozenset((Strategy.MAES, Strategy.TYRRELL, Strategy.GOAL_DIVISION))
+"""The strategies that are Maes' algorithm under a division rule (`maes.RuleSpreader`)."""
 
 
 def get_spreader(strategy: Strategy) -> Spreader:
-    """The spreading function of a strategy (imported lazily, one module per strategy)."""
-    if strategy is Strategy.MAES:
-        from app.engine.spreading.maes import spread_maes
+    """The spreading function of a strategy (its module imported lazily)."""
+    module, _, attribute = _ENTRY_POINTS[strategy].partition(":")
+    spreader: Spreader = getattr(importlib.import_module(module), attribute)
+    return spreader
 
-        return spread_maes
-    if strategy is Strategy.TYRRELL:
-        from app.engine.spreading.tyrrell import spread_tyrrell
 
-        return spread_tyrrell
-    if strategy is Strategy.GOAL_DIVISION:
-        from app.engine.spreading.goal_division import spread_goal_division
-
-        return spread_goal_division
-    if strategy is Strategy.SEQUENTIAL:
-        from app.engine.spreading.sequential import spread_sequential
-
-        return spread_sequential
-    from app.engine.spreading.packets import spread_packets
-
-    return spread_packets
+def strategy_options(strategy: Strategy, options: Mapping[str, Any]) -> Any:
+    """What the strategy's spreader takes as options: a Maes-family strategy's
+    `MaesOptions` (read and validated once), the mapping itself for the others."""
+    spreader = get_spreader(strategy)
+    parse = getattr(spreader, "options", None)
+    return parse(options) if parse is not None else options

@@ -2,7 +2,7 @@
 
 Maes' algorithm (`app.engine.spreading.maes`) with Tyrrell's rule in which the
 predecessor and conflictor inputs divide by MAX(M, G) instead of M
-(`maes.GOAL_DIVISION_RULE`):
+(`options.GOAL_DIVISION_RULE`):
 
     I_P = ½(α + α/MAX(M, G))                   eq. (4)
     I_C = ½(α·δ/γ + α/MAX(M, G) · δ/γ)         eq. (5)
@@ -20,29 +20,15 @@ number of inputs of that type (as in Maes and Tyrrell), so G is taken for the sa
 behaviour, the receiver, and MAX(M, G) compares two counts of one node. The thesis'
 energy-transfer model of §4.3 (strategies `sequential` and `packets`) applies the rule
 to the sending node instead, where the sender keeps what it does not send.
+
+One iteration: environment φ/M, goal γ·m, protected goal −δ·m, successor α·(φ/γ)/M,
+predecessor ½(α + α/MAX(M, G)), conflictor −½(α·δ/γ + α/MAX(M, G)·δ/γ), G of the
+receiving behaviour; then normalised to mean π.
 """
 
 from __future__ import annotations
 
-import random
-from collections.abc import Mapping
-from typing import Any
+from app.engine.options import GOAL_DIVISION_RULE
+from app.engine.spreading.maes import RuleSpreader
 
-from app.engine.network import NetworkView, Parameters, SpreadStep
-from app.engine.spreading.maes import GOAL_DIVISION_RULE, spread_with_rule
-
-
-def spread_goal_division(
-    view: NetworkView,
-    activation: Mapping[str, float],
-    params: Parameters,
-    options: Mapping[str, Any],
-    rng: random.Random,
-) -> SpreadStep:
-    """One iteration of Maes' algorithm under the MAX(M, G) rule, eq. (4) and (5).
-
-    environment φ/M, goal γ·m, protected goal −δ·m, successor α·(φ/γ)/M,
-    predecessor ½(α + α/MAX(M, G)), conflictor −½(α·δ/γ + α/MAX(M, G)·δ/γ), G of the
-    receiving behaviour; then normalised to mean π. Deterministic (`rng` unused).
-    """
-    return spread_with_rule(view, activation, params, options, GOAL_DIVISION_RULE)
+spread_goal_division = RuleSpreader(GOAL_DIVISION_RULE)

@@ -52,8 +52,8 @@ import random
 from collections.abc import Mapping
 from typing import Any
 
-from app.engine.network import NetworkView, Parameters, SpreadStep
 from app.engine.spreading.transfer import Ledger, firing_order, transfer_plan
+from app.engine.view import NetworkView, Parameters, SpreadStep
 from app.engine.vocabulary import LinkType
 
 DEFAULT_MAX_PACKET_HOPS = 20_000

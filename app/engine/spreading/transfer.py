@@ -27,8 +27,9 @@ from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from app.engine.links import acyclic_goal_counts
-from app.engine.network import NetworkView, Parameters
+from app.engine.annotation import acyclic_goal_counts
+from app.engine.options import environment_weights
+from app.engine.view import NetworkView, Parameters
 from app.engine.vocabulary import FiringOrder, LinkType
 
 DEFAULT_LINK_ORDER = (LinkType.PREDECESSOR, LinkType.SUCCESSOR, LinkType.CONFLICTOR)
@@ -272,21 +273,6 @@ def external_inputs(
                 continue
             by_source[source].extend((link_type, source, link.target, share) for link in links)
     return by_source
-
-
-def environment_weights(options: Mapping[str, Any]) -> dict[str, float]:
-    """Option ``environment_weights``: behaviour → factor on its environment input (≥ 0)."""
-    raw = options.get("environment_weights")
-    if raw is None:
-        return {}
-    if not isinstance(raw, Mapping):
-        raise ValueError(f"options.environment_weights must map behaviours to numbers, got {raw!r}")
-    weights: dict[str, float] = {}
-    for name, value in raw.items():
-        if isinstance(value, bool) or not isinstance(value, int | float) or not value >= 0:
-            raise ValueError(f"options.environment_weights[{name!r}] must be a number >= 0")
-        weights[str(name)] = float(value)
-    return weights
 
 
 def link_order(options: Mapping[str, Any]) -> tuple[LinkType, ...]:
