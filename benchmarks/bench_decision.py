@@ -45,6 +45,7 @@ from app.engine.arrays import forget_shared_pools
 from app.engine.links import build_links, forget_shared_indexes
 from app.engine.model import Behaviour, Goal, WorldState
 from app.engine.network import BehaviourNetwork, Parameters
+from app.engine.spreading import get_spreader
 from app.engine.vocabulary import Strategy
 
 PRECONDITIONS = (1, 4)
@@ -328,6 +329,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     skipped = [s.value for s in wanted if s not in present]
     strategies = [s for s in wanted if s in present]
     backends = [b.strip() for b in args.backends.split(",") if b.strip()]
+    for strategy in strategies:  # import the code first: a first decision builds data only
+        get_spreader(strategy)
     rows = run(sizes, strategies, args.repeats, args.seed, args.budget, backends=backends)
     if args.json:
         document = {

@@ -20,7 +20,8 @@ import threading
 from collections import OrderedDict
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
-from operator import itemgetter
+from itertools import chain
+from operator import attrgetter, itemgetter
 from typing import Any
 
 import numpy as np
@@ -92,9 +93,9 @@ class LinkPool:
     """The behaviour's own spelling of each precondition (an environment link's source)."""
     environment_fan: Ints
     """N of the environment link of each precondition row: behaviours needing p."""
-    adders: tuple[Ints, ...]
+    adders: _Groups
     """Per proposition, the behaviours adding it (receivers of a goal link)."""
-    deleters: tuple[Ints, ...]
+    deleters: _Groups
     predecessor: Pairs
     successor: Pairs
     conflictor: Pairs
@@ -113,30 +114,30 @@ class LinkPool:
     @classmethod
     def of(cls, behaviours: Sequence[Behaviour]) -> LinkPool:
         behaviours = tuple(behaviours)
-        props: dict[str, int] = {}
-        rows: tuple[list[int], list[int], list[int], list[int], list[int], list[int]] = (
-            [],
-            [],
-            [],
-            [],
-            [],
-            [],
+        pre_items = list(chain.from_iterable(map(attrgetter("pre_items"), behaviours)))
+        pre_keys, labels = zip(*pre_items, strict=True) if pre_items else ((), ())
+        add_keys = list(chain.from_iterable(map(attrgetter("add_keys"), behaviours)))
+        del_keys = list(chain.from_iterable(map(attrgetter("delete_keys"), behaviours)))
+        props = {k: i for i, k in enumerate(dict.fromkeys(chain(pre_keys, add_keys, del_keys)))}
+        number = props.__getitem__
+        everyone = np.arange(len(behaviours))
+
+        def owners(attribute: str) -> Ints:
+            counts = np.fromiter(
+                map(len, map(attrgetter(attribute), behaviours)), np.int64, len(behaviours)
+            )
+            return np.repeat(everyone, counts)
+
+        rows = (
+            owners("pre_items"),
+            np.fromiter(map(number, pre_keys), np.int64, len(pre_keys)),
+            owners("add_keys"),
+            np.fromiter(map(number, add_keys), np.int64, len(add_keys)),
+            owners("delete_keys"),
+            np.fromiter(map(number, del_keys), np.int64, len(del_keys)),
         )
-        pre_owner, pre_prop, add_owner, add_prop, del_owner, del_prop = rows
-        labels: list[str] = []
-        for i, b in enumerate(behaviours):
-            for key, label in b.pre_items:
-                pre_owner.append(i)
-                pre_prop.append(props.setdefault(key, len(props)))
-                labels.append(label)
-            for key in b.add_keys:
-                add_owner.append(i)
-                add_prop.append(props.setdefault(key, len(props)))
-            for key in b.delete_keys:
-                del_owner.append(i)
-                del_prop.append(props.setdefault(key, len(props)))
         n = len(props)
-        po, pp, ao, ap, do, dp = (np.asarray(r, dtype=np.int64) for r in rows)
+        po, pp, ao, ap, do, dp = rows
         conflictor = _join(po, pp, do, dp, n)
         count = max(len(behaviours), 1)
         keys = conflictor.source * count + conflictor.target
@@ -203,11 +204,21 @@ class LinkPool:
         return ActiveState(self, state, truth, unmet == 0)
 
 
-def _groups(owner: Ints, prop: Ints, props: int) -> tuple[Ints, ...]:
-    """Per proposition, the owners of its rows in owner order."""
+@dataclass(frozen=True)
+class _Groups:
+    """Per proposition, the owners of its rows in owner order (compressed rows)."""
+
+    start: Ints
+    members: Ints
+
+    def __getitem__(self, prop: int) -> Ints:
+        return self.members[self.start[prop] : self.start[prop + 1]]
+
+
+def _groups(owner: Ints, prop: Ints, props: int) -> _Groups:
     order = np.argsort(prop, kind="stable")
-    bounds = np.cumsum(np.bincount(prop, minlength=props))
-    return tuple(np.split(owner[order], bounds[:-1])) if props else ()
+    start = np.concatenate([[0], np.cumsum(np.bincount(prop, minlength=props))])
+    return _Groups(start.astype(np.int64), owner[order])
 
 
 _SHARED: OrderedDict[tuple[int, ...], LinkPool] = OrderedDict()
