@@ -76,6 +76,26 @@ class OptionsSpec(BaseModel):
     goal_count: Literal["acyclic", "full", "none"] | None = Field(
         None, description="G of MAX(M, G), eq. (4)/(5)"
     )
+    backend: Literal["numpy", "python"] | None = Field(
+        None,
+        description="numpy: index arrays made once per behaviour set (default); "
+        "python: the per-link reference loops (app.engine.arrays, spreading.maes)",
+    )
+    negative_activation: Literal["keep", "clamp"] | None = Field(
+        None,
+        description="keep (default) an activation below zero, or clamp it to zero before "
+        "normalising (Maes 1989: an activation level is never negative)",
+    )
+    conflict_limit: Literal["pair", "link"] | None = Field(
+        None,
+        description="Maes' min(amount, a(y)) once per conflicting pair (default) or per "
+        "conflictor link, as the paper writes it",
+    )
+    conflictor_n: Literal["others", "all"] | None = Field(
+        None,
+        description="N of a conflictor link: the other behaviours deleting p (default), or "
+        "all of them, the source included (Maes' #U(p))",
+    )
     # sequential, packets (app.engine.spreading.transfer, packets)
     environment_input: StrictBool | None = Field(
         None, description="true preconditions inject energy"

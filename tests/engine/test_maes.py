@@ -442,3 +442,77 @@ def test_spread_with_rule_when_parameters_change_on_one_view_then_plan_made_agai
     first = spread_with_rule(view, {}, PARAMS, RAW, MAES_RULE)
     second = spread_with_rule(view, {}, replace(PARAMS, phi=30.0), RAW, MAES_RULE)
     assert (first.activation["A"], second.activation["A"]) == (10.0, 30.0)
+
+
+# --- Maes' three readings (options negative_activation, conflict_limit, conflictor_n) --
+
+
+@pytest.mark.parametrize("backend", ["numpy", "python"])
+def test_spread_maes_when_negative_activation_clamp_then_zero_before_normalising(
+    backend: str,
+) -> None:
+    # goal g true; A needs x (true), deletes g; B deletes g. N(g) = 2, M = #del = 1 each.
+    # A: φ/(1·1) − δ/(N·M) = 10 − 30/2 = −5;  B: −30/2 = −15.
+    # keep: total −20 ≤ 0, left unscaled.
+    a = Behaviour("A", preconditions=("x",), delete=("g",))
+    b = Behaviour("B", delete=("g",))
+    kept = step([a, b], ["x", "g"], [Goal("g")], normalise=True, backend=backend)
+    assert kept.activation == pytest.approx({"A": -5.0, "B": -15.0})
+    # clamp: both 0, total 0: nothing to scale.
+    clamped = step(
+        [a, b],
+        ["x", "g"],
+        [Goal("g")],
+        normalise=True,
+        backend=backend,
+        negative_activation="clamp",
+    )
+    assert clamped.activation == pytest.approx({"A": 0.0, "B": 0.0})
+    # with α(A) = 7 carried over: A = 7 − 5 = 2, B = −15 → 0; mean π = 20 over 2 nodes:
+    # scale 40 / 2 = 20 → A = 40, B = 0 (keep would give total −13: unscaled).
+    carried = step(
+        [a, b],
+        ["x", "g"],
+        [Goal("g")],
+        {"A": 7.0},
+        normalise=True,
+        backend=backend,
+        negative_activation="clamp",
+    )
+    assert carried.activation == pytest.approx({"A": 40.0, "B": 0.0})
+
+
+@pytest.mark.parametrize("backend", ["numpy", "python"])
+def test_spread_maes_when_conflict_limit_link_then_each_link_limited_on_its_own(
+    backend: str,
+) -> None:
+    # A needs x, w (true); B deletes x, w: two conflictor links A → B, N = 1, M = #del(B) = 2.
+    # Each takes α(A)·(δ/γ)/(N·M) = 40·1.5/2 = 30. A: 40 + 2·φ/(1·2) = 50.
+    # pair: min(30 + 30, α(B) = 50) = 50 → B = 0; link: min(30, 50) + min(30, 50) = 60 → −10.
+    a = Behaviour("A", preconditions=("x", "w"))
+    b = Behaviour("B", delete=("x", "w"))
+    start = {"A": 40.0, "B": 50.0}
+    pair = step([a, b], ["x", "w"], activation=start, backend=backend)
+    link = step([a, b], ["x", "w"], activation=start, backend=backend, conflict_limit="link")
+    assert pair.activation == pytest.approx({"A": 50.0, "B": 0.0})
+    assert link.activation == pytest.approx({"A": 50.0, "B": -10.0})
+
+
+@pytest.mark.parametrize("backend", ["numpy", "python"])
+def test_spread_maes_when_conflictor_n_all_then_source_counted_in_n(backend: str) -> None:
+    # A needs x (true) and deletes it; B deletes x. Conflictor A → B for x, M = #del(B) = 1.
+    # others: N = 1 (B) → takes 40·1.5/1 = 60; all: N = #U(x) = 2 (A, B) → 30.
+    # A: 40 + φ/(1·1) = 50 either way.
+    a = Behaviour("A", preconditions=("x",), delete=("x",))
+    b = Behaviour("B", delete=("x",))
+    start = {"A": 40.0, "B": 100.0}
+    others = step([a, b], ["x"], activation=start, backend=backend)
+    every = step([a, b], ["x"], activation=start, backend=backend, conflictor_n="all")
+    assert others.activation == pytest.approx({"A": 50.0, "B": 40.0})
+    assert every.activation == pytest.approx({"A": 50.0, "B": 70.0})
+
+
+def test_maes_readings_when_value_unknown_then_error_names_the_option() -> None:
+    for key in ("negative_activation", "conflict_limit", "conflictor_n"):
+        with pytest.raises(ValueError, match=f"options.{key} must be one of"):
+            step([Behaviour("A")], **{key: "sometimes"})

@@ -38,7 +38,7 @@ def test_options_when_name_unlike_any_then_no_suggestion_but_allowed_names() -> 
     with pytest.raises(ValidationError) as error:
         OptionsSpec.model_validate({"zzzz": 1})
     assert "did you mean" not in str(error.value)
-    assert "allowed: commitment" in str(error.value)
+    assert "allowed: backend, commitment" in str(error.value)
 
 
 @pytest.mark.parametrize(
@@ -134,3 +134,18 @@ def test_json_schema_when_printed_then_describes_every_option() -> None:
     options = json_schema()["$defs"]["OptionsSpec"]
     assert options["additionalProperties"] is False
     assert {"commitment", "relevance", "link_order", "merge"} <= set(options["properties"])
+
+
+@pytest.mark.parametrize(
+    ("key", "value"),
+    [
+        ("backend", "python"),
+        ("negative_activation", "clamp"),
+        ("conflict_limit", "link"),
+        ("conflictor_n", "all"),
+    ],
+)
+def test_options_when_engine_reading_given_then_typed_and_passed_on(key: str, value: str) -> None:
+    assert OptionsSpec.model_validate({key: value}).as_dict() == {key: value}
+    with pytest.raises(ValidationError):
+        OptionsSpec.model_validate({key: "neither"})
