@@ -57,9 +57,8 @@ class Decision:
     """The outcome of one decision: who runs, everyone's energy, and why."""
 
     selected: str | None
-    energies: Mapping[str, float]
-    """Activation of every behaviour when the selection was made (before the reset); a
-    plain dict, or on the numpy backend an `arrays.ArrayActivation` read like one."""
+    energies: dict[str, float]
+    """Activation of every behaviour when the selection was made (before the reset)."""
     link_source: Callable[[], tuple[Link, ...]] = field(repr=False, compare=False)
     """Makes `links` when first read (the numpy backend spreads without link objects)."""
     executable: frozenset[str] = frozenset()
@@ -82,7 +81,7 @@ class Decision:
     def as_dict(self) -> dict[str, object]:
         return {
             "selected": self.selected,
-            "energies": dict(self.energies),
+            "energies": self.energies,
             "executable": sorted(self.executable),
             "threshold": self.threshold,
             "iterations": self.iterations,
@@ -220,7 +219,7 @@ class BehaviourNetwork:
             contributions = tuple(
                 Contribution(t, s, a) for (t, s), a in ranked[: self.contribution_count]
             )
-            self.activation = self._reset(selected)
+            self.activation = self._reset(selected, view)
         return Decision(
             selected=selected,
             energies=energies,
@@ -260,17 +259,20 @@ class BehaviourNetwork:
         )
         return bonus, choose(found, threshold)
 
-    def _energies(self, view: NetworkView) -> Mapping[str, float]:
-        from app.engine.arrays import ArrayActivation
+    def _energies(self, view: NetworkView) -> dict[str, float]:
+        if view.arrays is not None:
+            from app.engine.arrays import ArrayActivation
 
-        if isinstance(self.activation, ArrayActivation) and view.arrays is not None:
-            return self.activation  # never changed in place: a reset makes a copy
+            if isinstance(self.activation, ArrayActivation):
+                return self.activation.as_dict()
         return {name: self.activation.get(name, 0.0) for name in view.order}
 
-    def _reset(self, selected: str) -> Mapping[str, float]:
+    def _reset(self, selected: str, view: NetworkView) -> Mapping[str, float]:
+        activation, policy = self.activation, self.reset_policy
+        if view.arrays is None:
+            return apply_reset(policy, activation, selected)
         from app.engine.arrays import ArrayActivation
 
-        activation, policy = self.activation, self.reset_policy
         if not isinstance(activation, ArrayActivation):
             return apply_reset(policy, activation, selected)
         if policy is ResetPolicy.ZERO:

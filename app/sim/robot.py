@@ -33,6 +33,8 @@ class RobotMemory:
         self.unknown = width * height
         self._frontier: tuple[tuple[Cell, int, frozenset[Cell]], list[Cell] | None] | None = None
         """`path_to_frontier`'s last (key, answer)."""
+        self._unexplored_sums: tuple[int, list[list[int]]] | None = None
+        """(`unknown` it was made at, 2-D prefix sums of unexplored cells), for `is_frontier`."""
 
     # --- sensing -----------------------------------------------------------------------
 
@@ -83,15 +85,38 @@ class RobotMemory:
         return ok
 
     def is_frontier(self, cell: Cell) -> bool:
-        """A remembered floor cell with an unexplored cell within the sensing radius."""
+        """A remembered floor cell with an unexplored cell within the sensing radius.
+
+        Counted in O(1) from prefix sums of the unexplored cells, made again only when
+        the memory changed: sensing only ever turns unexplored cells into known ones, so
+        the number of unknown cells tells the terrain.
+        """
+        sums = self._unexplored_sums
+        if sums is None or sums[0] != self.unknown:
+            sums = self._unexplored_sums = (self.unknown, self._prefix_sums())
+        table = sums[1]
         r = self.sense_radius
         x0, y0 = cell
-        for y in range(max(0, y0 - r), min(self.height, y0 + r + 1)):
-            row = self.terrain[y]
-            for x in range(max(0, x0 - r), min(self.width, x0 + r + 1)):
-                if row[x] == Legend.UNEXPLORED:
-                    return True
-        return False
+        left, right = max(0, x0 - r), min(self.width, x0 + r + 1)
+        top, bottom = max(0, y0 - r), min(self.height, y0 + r + 1)
+        if left >= right or top >= bottom:
+            return False
+        count = table[bottom][right] - table[top][right] - table[bottom][left] + table[top][left]
+        return count > 0
+
+    def _prefix_sums(self) -> list[list[int]]:
+        """table[y][x] = number of unexplored cells in rows < y and columns < x."""
+        unexplored = Legend.UNEXPLORED
+        table = [[0] * (self.width + 1)]
+        for row in self.terrain:
+            above = table[-1]
+            out = [0]
+            running = 0
+            for x, value in enumerate(row):
+                running += value == unexplored
+                out.append(above[x + 1] + running)
+            table.append(out)
+        return table
 
     def path_to_frontier(self, start: Cell) -> list[Cell] | None:
         """Path to the closest reachable frontier (None when the map is explored).

@@ -75,3 +75,26 @@ def test_builtin_map_when_parsed_then_two_rooms_above_a_corridor_and_all_floor_c
     assert parsed.markers["8"][0][0] < 10  # the kitchen (oven) is in the left room
     assert all(grid.is_wall((10, y)) for y in range(1, 9))  # the wall between the rooms
     assert connected(grid.floor(), lambda c: not grid.is_wall(c))
+
+
+def test_is_frontier_when_memory_grows_then_counts_follow_the_terrain() -> None:
+    # the O(1) frontier test (prefix sums, made again when `unknown` changes) agrees
+    # with a scan of the sensing window, before and after sensing more cells
+    from app.sim.grid import GridMap, Legend
+    from app.sim.robot import RobotMemory
+
+    grid = GridMap(width=7, height=5, walls=frozenset({(3, 2)}))
+    memory = RobotMemory(7, 5, sense_radius=1)
+
+    def scanned(cell: tuple[int, int]) -> bool:
+        x0, y0 = cell
+        return any(
+            memory.terrain[y][x] == Legend.UNEXPLORED
+            for y in range(max(0, y0 - 1), min(5, y0 + 2))
+            for x in range(max(0, x0 - 1), min(7, x0 + 2))
+        )
+
+    cells = [(x, y) for y in range(5) for x in range(7)]
+    for robot in [(1, 1), (2, 1), (4, 2), (5, 3), (6, 4)]:
+        memory.sense(grid, robot, {})
+        assert [memory.is_frontier(c) for c in cells] == [scanned(c) for c in cells]
