@@ -22,7 +22,8 @@ Deliberate divergences from the thesis, each required by its published tables
 from __future__ import annotations
 
 import random
-from collections import defaultdict
+import threading
+from collections import OrderedDict, defaultdict
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -124,6 +125,20 @@ def transfer_plan(
     cached = plans.get(key)
     if isinstance(cached, TransferPlan):
         return cached
+    network_key = (
+        view.order,
+        tuple((g.name, g.motivation, g.takes_part) for g in view.goals.values()),
+        view.links,
+        key,
+    )
+    with _SHARED_LOCK:
+        shared = _SHARED_PLANS.get(network_key)
+        if shared is not None:
+            _SHARED_PLANS.move_to_end(network_key)
+    if shared is not None:
+        view.memo[_TOPOLOGY_MEMO] = shared.topology
+        plans[key] = shared
+        return shared
     topo = topology(view)
     targets: dict[LinkType, dict[str, tuple[str, ...]]] = {}
     fractions: dict[LinkType, dict[str, float]] = {}
@@ -154,7 +169,21 @@ def transfer_plan(
         inputs={source: tuple(parts) for source, parts in inputs.items()},
     )
     plans[key] = plan
+    with _SHARED_LOCK:
+        _SHARED_PLANS[network_key] = plan
+        while len(_SHARED_PLANS) > _SHARED_SIZE:
+            _SHARED_PLANS.popitem(last=False)
     return plan
+
+
+_SHARED_PLANS: OrderedDict[tuple[object, ...], TransferPlan] = OrderedDict()
+"""Recent plans by everything they depend on: the behaviours (in order), the goals and
+their motivations, the active links (type, source, target, proposition, in order), the
+parameters and the options read. An agent's network is rebuilt every tick (§3.4) and
+often has the very same links as the tick before (the robot walks, nothing it senses
+changes): the plan is then reused instead of recomputed."""
+_SHARED_SIZE = 16
+_SHARED_LOCK = threading.Lock()
 
 
 class Ledger(Mapping[str, Mapping[tuple[LinkType, str], float]]):
