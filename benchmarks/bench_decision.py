@@ -194,6 +194,54 @@ def time_baseline(targets: Sequence[str], energy: dict[str, float]) -> float:
     return time.perf_counter() - start
 
 
+SPLIT_PARTS = {
+    "view (state, executable)": ("app/engine/network.py", "view"),
+    "links": ("app/engine/links.py", "build_link_table"),
+    "transfer plan": ("app/engine/spreading/transfer.py", "transfer_plan"),
+    "maes plan (arrays)": ("app/engine/arrays.py", "_make_plan"),
+    "maes plan (python)": ("app/engine/coefficients.py", "make_plan"),
+    "iteration": ("app/engine/spreading/", "spread_"),
+    "selection": ("app/engine/network.py", "_select"),
+    "energies": ("app/engine/network.py", "_energies"),
+}
+"""Parts of a decision for ``--split``: (file, function name prefix), cumulative time."""
+
+
+def split(network: RandomNetwork, strategy: Strategy, repeats: int, seed: int) -> dict[str, float]:
+    """Share of a decision's time in each of `SPLIT_PARTS`, under cProfile, fresh states.
+
+    The iteration includes the plan it makes on first use (shares overlap there).
+    """
+    import cProfile
+    import pstats
+
+    states = fresh_states(network, repeats + 1, seed)
+    engine = BehaviourNetwork(
+        network.behaviours,
+        network.goals,
+        strategy=strategy,
+        params=Parameters(max_iterations=1),
+    )
+    engine.decide(states[0])
+    profile = cProfile.Profile()
+    for state in states[1:]:
+        engine.activation = {}
+        profile.enable()
+        engine.decide(state)
+        profile.disable()
+    stats = pstats.Stats(profile).stats  # type: ignore[attr-defined]
+
+    def cumulative(path: str, prefix: str) -> float:
+        return sum(
+            float(row[3])
+            for (filename, _line, function), row in stats.items()
+            if function.startswith(prefix) and path in filename
+        )
+
+    total = cumulative("app/engine/network.py", "decide")
+    return {part: cumulative(*where) / total for part, where in SPLIT_PARTS.items()}
+
+
 def growth(t1: float, t2: float, n1: int, n2: int) -> float | None:
     """log(t2/t1) / log(n2/n1), or None when undefined."""
     if t1 <= 0 or t2 <= 0 or n1 <= 0 or n2 <= n1:
@@ -319,6 +367,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--budget", type=float, default=10.0, help="seconds; skip larger sizes beyond it"
     )
     parser.add_argument("--json", action="store_true", help="print one JSON document")
+    parser.add_argument(
+        "--split", action="store_true", help="instead: where a decision's time goes (cProfile)"
+    )
     args = parser.parse_args(argv)
     sizes = sorted({int(s) for s in args.sizes.split(",") if s.strip()})
     present = available_strategies()
@@ -329,6 +380,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     skipped = [s.value for s in wanted if s not in present]
     strategies = [s for s in wanted if s in present]
     backends = [b.strip() for b in args.backends.split(",") if b.strip()]
+    if args.split:
+        for n in sizes:
+            network = random_network(n, args.seed)
+            for strategy in strategies:
+                shares = split(network, strategy, args.repeats, args.seed)
+                parts = ", ".join(f"{k} {v * 100:.0f} %" for k, v in shares.items() if v)
+                print(f"{strategy.value} at {n}: {parts}")
+        return 0
     for strategy in strategies:  # import the code first: a first decision builds data only
         get_spreader(strategy)
     rows = run(sizes, strategies, args.repeats, args.seed, args.budget, backends=backends)
