@@ -12,9 +12,8 @@ from __future__ import annotations
 
 import random
 from collections import defaultdict
-from collections.abc import Callable, Collection, Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
-from functools import cached_property
+from collections.abc import Callable, Collection, Iterable, Iterator, Mapping, Sequence
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from app.engine.links import Link, PropositionIndex, build_link_table, explicit_links
@@ -52,6 +51,40 @@ class Contribution:
         return {"type": self.type.value, "source": self.source, "amount": self.amount}
 
 
+class LazyLinks(Sequence[Link]):
+    """A tuple of links made on first use (equal to any sequence of the same links)."""
+
+    __slots__ = ("_links", "_make")
+
+    def __init__(self, make: Callable[[], tuple[Link, ...]]) -> None:
+        self._make: Callable[[], tuple[Link, ...]] | None = make
+        self._links: tuple[Link, ...] = ()
+
+    def _made(self) -> tuple[Link, ...]:
+        if self._make is not None:
+            self._links, self._make = self._make(), None
+        return self._links
+
+    def __getitem__(self, index: Any) -> Any:
+        return self._made()[index]
+
+    def __len__(self) -> int:
+        return len(self._made())
+
+    def __iter__(self) -> Iterator[Link]:
+        return iter(self._made())
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Sequence):
+            return NotImplemented
+        return self._made() == tuple(other)
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        return repr(self._made())
+
+
 @dataclass(frozen=True)
 class Decision:
     """The outcome of one decision: who runs, everyone's energy, and why."""
@@ -59,8 +92,9 @@ class Decision:
     selected: str | None
     energies: dict[str, float]
     """Activation of every behaviour when the selection was made (before the reset)."""
-    link_source: Callable[[], tuple[Link, ...]] = field(repr=False, compare=False)
-    """Makes `links` when first read (the numpy backend spreads without link objects)."""
+    links: Sequence[Link] = ()
+    """Every active link of the decision's state, goal-annotated: a `LazyLinks` made when
+    first read (the numpy backend spreads without link objects)."""
     executable: frozenset[str] = frozenset()
     threshold: float = 0.0
     """The threshold the selection was made at (after any lowering)."""
@@ -72,11 +106,6 @@ class Decision:
     """Behaviours that competed with the commitment bonus (`options.commitment`)."""
     bonus: float = 0.0
     """The commitment bonus they had when the selection was made."""
-
-    @cached_property
-    def links(self) -> tuple[Link, ...]:
-        """Every active link of the decision's state, goal-annotated."""
-        return self.link_source()
 
     def as_dict(self) -> dict[str, object]:
         return {
@@ -223,7 +252,7 @@ class BehaviourNetwork:
         return Decision(
             selected=selected,
             energies=energies,
-            link_source=lambda: view.links,
+            links=LazyLinks(lambda: view.links),
             executable=view.executable,
             threshold=threshold,
             iterations=iterations,
