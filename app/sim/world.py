@@ -13,8 +13,9 @@ The conditions of the thesis' simulator (§4.3.3.4):
 Actions are data (`Action`), declared on behaviours, so no code travels on a tag:
 explore (one step towards the closest unexplored area), go to an object (one step along
 the path planned on the memory map), pick up an adjacent object (one hand, §4.3.3.2),
-use the held object (or an adjacent one; it is used up and leaves the world), and wait
-(for behaviours whose only effects are their add and delete lists). An action that cannot
+use the held object (or an adjacent one; it is used up and leaves the world), put down the
+held object on a free neighbouring cell (`put_down_cell` says which), and wait (for
+behaviours whose only effects are their add and delete lists). An action that cannot
 be carried out fails with a readable message and changes nothing but the tick.
 
 Objects block movement: the robot stands next to an object to be near it, pick it up or
@@ -26,11 +27,12 @@ radius `sense_radius` / `tag_radius`.
 from __future__ import annotations
 
 import random
-from collections.abc import Iterable, Mapping
+from collections.abc import Collection, Iterable, Mapping
 from dataclasses import dataclass, replace
 from enum import StrEnum
 from typing import Any
 
+from app.sim.faults import FaultInjector, FaultRates
 from app.sim.grid import Cell, GridMap, chebyshev, connected, manhattan, neighbours4
 from app.sim.robot import RobotMemory
 
@@ -48,6 +50,9 @@ class ActionType(StrEnum):
     """Take the adjacent target into the robot's single hand."""
     USE = "use"
     """Use up the target: the held object, or an adjacent one; it leaves the world."""
+    PUT_DOWN = "put_down"
+    """Put the held object (the target, when named) on a free neighbouring cell, where it
+    stays and the robot remembers it (`put_down_cell`)."""
     WAIT = "wait"
     """Stay; the behaviour's effects are its add and delete lists only."""
 
@@ -189,8 +194,11 @@ class _Obj:
 class GridWorld:
     """The simulated environment: true map, objects, the robot, its hand and its memory."""
 
-    def __init__(self, config: WorldConfig) -> None:
+    def __init__(self, config: WorldConfig, faults: FaultRates | None = None) -> None:
         self.config = config
+        self.fault_rates = faults or FaultRates()
+        self.faults = FaultInjector(self.fault_rates)
+        """Injected faults (table 3-1), a stream of their own seeded in `reset`."""
         ids = [o.id for o in config.objects]
         if len(set(ids)) != len(ids):
             raise ValueError("object ids must be unique")
@@ -209,6 +217,7 @@ class GridWorld:
     def reset(self, seed: int) -> State:
         """Place the objects (random ones by `seed`), put the robot at its start, sense."""
         self.rng = random.Random(seed)
+        self.faults = FaultInjector(self.fault_rates, seed)
         self.tick = 0
         self.robot = self.config.robot
         self.hand = None
@@ -218,15 +227,27 @@ class GridWorld:
             o.id: _Obj(spec=o, start=cells[o.id], cell=cells[o.id]) for o in self.config.objects
         }
         self.memory = RobotMemory(self.grid.width, self.grid.height, self.config.sense_radius)
-        self._seen = tuple(self.memory.sense(self.grid, self.robot, self._on_floor()))
+        self._seen = self._sense()
         return self.state()
 
-    def step(self, action: Action) -> StepResult:
-        """Carry out `action` for one tick, then sense the cells around the robot."""
+    def step(self, action: Action, *, fault: bool = False) -> StepResult:
+        """Carry out `action` for one tick, then sense the cells around the robot.
+
+        With `fault` (an injected action failure) the action is not carried out: the tick
+        passes, the robot senses, and the step fails.
+        """
         self.tick += 1
-        ok, message, moved, used = self._act(action)
-        self._seen = tuple(self.memory.sense(self.grid, self.robot, self._on_floor()))
+        if fault:
+            self.path = ()
+            ok, message, moved, used = False, "injected fault: the action failed", False, None
+        else:
+            ok, message, moved, used = self._act(action)
+        self._seen = self._sense()
         return StepResult(self.state(), action, ok, message, moved, used)
+
+    def _sense(self) -> tuple[str, ...]:
+        missed = self.faults.detection_fails if self.fault_rates.detection_failure > 0 else None
+        return tuple(self.memory.sense(self.grid, self.robot, self._on_floor(), missed))
 
     def state(self) -> State:
         """The current state as plain frozen data."""
@@ -283,7 +304,7 @@ class GridWorld:
                 continue
             obj.cell, obj.used, obj.held = cell, False, False
             back.append(obj_id)
-        self._seen = tuple(self.memory.sense(self.grid, self.robot, self._on_floor()))
+        self._seen = self._sense()
         return back
 
     def tag(self, obj: str) -> Any:
@@ -318,6 +339,8 @@ class GridWorld:
                 self.path = ()
                 return False, "no reachable unexplored area left", False, None
             return self._follow(path)
+        if action.type is ActionType.PUT_DOWN:
+            return self._put_down(action.target)
         assert action.target is not None or action.type is ActionType.USE
         if action.type is ActionType.GO_TO:
             return self._go_to(str(action.target))
@@ -396,6 +419,21 @@ class GridWorld:
         self.memory.forget(chosen)
         return True, "", False, chosen
 
+    def _put_down(self, target: str | None) -> tuple[bool, str, bool, str | None]:
+        self.path = ()
+        if self.hand is None:
+            return False, "nothing in the hand to put down", False, None
+        if target is not None and self.hand not in self.resolve(target):
+            return False, f"cannot put down {target}: it is not in the robot's hand", False, None
+        cell = put_down_cell(self.grid, self.robot, self._occupied())
+        if cell is None:
+            return False, "cannot put down: no free cell next to the robot", False, None
+        obj = self.objects[self.hand]
+        obj.cell, obj.held = cell, False
+        self.hand = None
+        self.memory.place(obj.spec.id, cell)
+        return True, "", False, None
+
     # --- placement -----------------------------------------------------------------------
 
     def _place_objects(self) -> dict[str, Cell]:
@@ -458,6 +496,7 @@ class GridWorld:
             },
             "memory": self.memory.to_data(),
             "rng": [version, list(internal), gauss],
+            "faults": self.faults.to_data(),
         }
 
     def load_data(self, data: Mapping[str, Any]) -> None:
@@ -481,6 +520,8 @@ class GridWorld:
         self.memory = RobotMemory.from_data(data["memory"], self.config.sense_radius)
         version, internal, gauss = data["rng"]
         self.rng.setstate((int(version), tuple(int(v) for v in internal), gauss))
+        if "faults" in data:
+            self.faults.load_data(data["faults"])
 
     def with_objects(self, cells: Mapping[str, Cell]) -> WorldConfig:
         """This world's config with the objects fixed at `cells` (the omniscient planner's view)."""
@@ -488,6 +529,30 @@ class GridWorld:
             replace(o, cell=cells.get(o.id, o.cell), random=False) for o in self.config.objects
         )
         return replace(self.config, objects=objects)
+
+
+def put_down_cell(grid: GridMap, robot: Cell, occupied: Collection[Cell]) -> Cell | None:
+    """Where a put-down object goes: the first of the robot's neighbours N, E, S, W that
+    is floor and free, and whose blocking keeps every other free floor cell reachable from
+    the robot and leaves every object a free neighbour (the placement rule); else the first
+    free one (a dead end); None when every neighbour is taken.
+
+    The same rule serves the simulator and the omniscient planner, so both agree.
+    """
+    free = [c for c in neighbours4(robot) if not grid.is_wall(c) and c not in occupied]
+    if not free:
+        return None
+    for cell in free:
+        blocked = {*occupied, cell}
+
+        def passable(c: Cell, blocked: set[Cell] = blocked) -> bool:
+            return not grid.is_wall(c) and c not in blocked
+
+        rest = [c for c in grid.floor() if c not in blocked]
+        reachable = connected([robot, *rest], passable)
+        if reachable and all(any(passable(n) for n in neighbours4(o)) for o in blocked):
+            return cell
+    return free[0]
 
 
 def _key(name: str) -> str:

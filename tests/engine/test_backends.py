@@ -1,7 +1,9 @@
 """The numpy backend (`app.engine.arrays`) against the python reference (`spreading.maes`).
 
 On random networks built from lists, with every option of the Maes-family strategies
-drawn, both backends give the same energies (to 1e-9), the same selected behaviour, the
+drawn, both backends give the same energies (to 1e-9, or 1e-12 relative where energies
+grow without normalisation: only the order of summation differs), the same selected
+behaviour, the
 same contributions and the same links, decision after decision on changing states.
 """
 
@@ -97,11 +99,11 @@ def test_backends_when_random_network_and_options_then_same_energies_and_selecti
     for state in states:
         fast = nets["numpy"].decide(state, committed=committed)
         slow = nets["python"].decide(state, committed=committed)
-        assert dict(fast.energies) == pytest.approx(dict(slow.energies), abs=1e-9)
+        assert dict(fast.energies) == pytest.approx(dict(slow.energies), abs=1e-9, rel=1e-12)
         assert fast.selected == slow.selected
         assert (fast.iterations, fast.executable) == (slow.iterations, slow.executable)
         assert fast.threshold == pytest.approx(slow.threshold)
-        assert fast.bonus == pytest.approx(slow.bonus, abs=1e-9)
+        assert fast.bonus == pytest.approx(slow.bonus, abs=1e-9, rel=1e-12)
         assert {(c.type, c.source): c.amount for c in fast.contributions} == pytest.approx(
             {(c.type, c.source): c.amount for c in slow.contributions}, abs=1e-9
         )

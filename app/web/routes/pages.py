@@ -18,15 +18,11 @@ from fastapi.responses import HTMLResponse
 from fastapi.templating import Jinja2Templates
 
 from app.resources import resource_dir
+from app.web.security import CONTENT_SECURITY_POLICY
 
 TEMPLATES_DIR: Final = resource_dir("templates")
 STATIC_DIR: Final = resource_dir("static")
 
-CONTENT_SECURITY_POLICY: Final = (
-    "default-src 'self'; script-src 'self'; style-src 'self' 'unsafe-inline'; "
-    "img-src 'self' data:; connect-src 'self'; object-src 'none'; base-uri 'none'; "
-    "frame-ancestors 'none'; form-action 'self'"
-)
 
 NAVIGATION: Final = (
     ("/", "goals", "Goals"),
