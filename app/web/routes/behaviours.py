@@ -6,8 +6,8 @@ from typing import Any
 
 from fastapi import APIRouter
 
+from app.web.convert import behaviour_view
 from app.web.deps import RunnerDep
-from app.web.runner import behaviour_view
 from app.web.schemas import BehaviourOut
 
 router = APIRouter(prefix="/api/behaviours", tags=["behaviours"])

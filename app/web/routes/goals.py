@@ -7,8 +7,11 @@ from typing import Any
 from fastapi import APIRouter, HTTPException, status
 
 from app.store import repository
+from app.web import commands
+from app.web.commands import GoalNotFoundError
+from app.web.convert import goal_view
 from app.web.deps import RunnerDep, SessionDep
-from app.web.runner import GoalNotFoundError, Runner, goal_view
+from app.web.runner import Runner
 from app.web.schemas import GoalOut, GoalUpdate
 
 router = APIRouter(prefix="/api/goals", tags=["goals"])
@@ -24,7 +27,7 @@ async def _command(
     runner: Runner, goal_id: int, command: str, motivation: float | None = None
 ) -> dict[str, Any]:
     try:
-        return await runner.goal_command(goal_id, command, motivation)
+        return await commands.goal_command(runner, goal_id, command, motivation)
     except GoalNotFoundError:
         raise HTTPException(status.HTTP_404_NOT_FOUND, f"no goal with id {goal_id}") from None
     except ValueError as error:

@@ -7,8 +7,10 @@ from typing import Any
 from fastapi import APIRouter
 from fastapi.exceptions import RequestValidationError
 
+from app.web import commands
+from app.web.commands import ScenarioNotAllowedError
 from app.web.deps import RunnerDep
-from app.web.runner import Runner, ScenarioNotAllowedError
+from app.web.runner import Runner
 from app.web.schemas import ResetRequest, RunnerOut, RunnerUpdate, StepOut
 
 router = APIRouter(prefix="/api/runner", tags=["runner"])
@@ -27,28 +29,28 @@ def get_runner(runner: RunnerDep) -> dict[str, Any]:
 @router.patch("", response_model=RunnerOut)
 async def update_runner(body: RunnerUpdate, runner: RunnerDep) -> dict[str, Any]:
     """Change the tick rate (ticks per second)."""
-    await runner.set_tick_rate(body.tick_rate)
+    await commands.set_tick_rate(runner, body.tick_rate)
     return _status(runner)
 
 
 @router.post("/pause", response_model=RunnerOut)
 async def pause(runner: RunnerDep) -> dict[str, Any]:
     """Stop ticking."""
-    await runner.pause()
+    await commands.pause(runner)
     return _status(runner)
 
 
 @router.post("/resume", response_model=RunnerOut)
 async def resume(runner: RunnerDep) -> dict[str, Any]:
     """Tick again at the tick rate."""
-    await runner.resume()
+    await commands.resume(runner)
     return _status(runner)
 
 
 @router.post("/step", response_model=StepOut)
 async def step(runner: RunnerDep) -> dict[str, Any]:
     """Run exactly one tick now (normally while paused)."""
-    tick = await runner.step()
+    tick = await commands.step(runner)
     return {"tick": tick, "runner": _status(runner)}
 
 
@@ -56,7 +58,7 @@ async def step(runner: RunnerDep) -> dict[str, Any]:
 async def reset(body: ResetRequest, runner: RunnerDep) -> dict[str, Any]:
     """Start a new run of a built-in (or the configured) scenario with a seed."""
     try:
-        await runner.reset(body.scenario, body.seed)
+        await commands.reset(runner, body.scenario, body.seed)
     except (ScenarioNotAllowedError, FileNotFoundError, ValueError) as error:
         raise RequestValidationError(
             [

@@ -1,0 +1,125 @@
+"""The commands that steer the runner, each under `Runner.lock` so none interleaves with
+a tick: pause, resume, step, tick rate, reset, and the goal commands of §3.4, §3.5 and
+§5.1.3 (motivation, approve, cancel, restart). A goal command is written to the store
+before it returns, so a restart right after it keeps it.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import math
+from typing import Any
+
+from app.web.convert import goal_view
+from app.web.runner import MAX_TICK_RATE, Runner
+
+GOAL_CHANGES = {
+    "motivation": "changed",
+    "approve": "approved",
+    "cancel": "cancelled",
+    "restart": "restarted",
+}
+"""The `goal` event's ``change`` after each goal command."""
+
+
+class GoalNotFoundError(LookupError):
+    """No goal with this id in the current run."""
+
+
+class ScenarioNotAllowedError(ValueError):
+    """A reset named a scenario that is neither built in nor the configured one."""
+
+
+# --- runner commands ----------------------------------------------------------------
+
+
+async def pause(runner: Runner) -> dict[str, Any]:
+    """Stop ticking (a tick in progress finishes)."""
+    async with runner.lock:
+        if runner.running:
+            runner.running = False
+            runner.publisher.runner_changed()
+    return runner.status()
+
+
+async def resume(runner: Runner) -> dict[str, Any]:
+    """Tick again at the configured rate."""
+    async with runner.lock:
+        if not runner.running:
+            runner.running = True
+            runner.wake()
+            runner.publisher.runner_changed()
+    return runner.status()
+
+
+async def step(runner: Runner) -> dict[str, Any] | None:
+    """One tick now, whether running or paused; None when the tick failed."""
+    return await runner.tick_once()
+
+
+async def set_tick_rate(runner: Runner, rate: float) -> dict[str, Any]:
+    """Change the ticks per second, effective from the next tick."""
+    if not (math.isfinite(rate) and 0 < rate <= MAX_TICK_RATE):
+        raise ValueError(f"tick_rate must be a number above 0 and at most {MAX_TICK_RATE}")
+    async with runner.lock:
+        runner.tick_rate = rate
+        runner.wake()
+        runner.publisher.runner_changed()
+    return runner.status()
+
+
+async def reset(runner: Runner, scenario: str, seed: int) -> dict[str, Any]:
+    """Start a new run of `scenario` with `seed` (the old run stays in the store)."""
+    if scenario not in runner.scenarios():
+        raise ScenarioNotAllowedError(
+            f"unknown scenario {scenario!r}; available: {', '.join(runner.scenarios())}"
+        )
+    async with runner.lock:
+        runner.adopt(await asyncio.to_thread(runner.recorder.new_run, scenario, seed))
+        runner.publisher.runner_changed()
+        runner.publisher.snapshot_to_all()
+    return runner.status()
+
+
+# --- goal commands (§3.4, §3.5, §5.1.3) ----------------------------------------------
+
+
+def apply_goal_command(agent: Any, command: str, name: str, motivation: float | None) -> None:
+    """Apply one goal command to the agent (KeyError: unknown goal; ValueError: refused)."""
+    if command == "motivation":
+        if motivation is None:
+            raise ValueError("a motivation command needs a motivation")
+        agent.set_motivation(name, motivation)
+    elif command == "approve":
+        agent.approve(name)
+    elif command == "cancel":
+        agent.cancel(name)
+    elif command == "restart":
+        agent.restart(name)
+    else:
+        raise ValueError(f"unknown goal command {command!r}")
+
+
+async def goal_command(
+    runner: Runner, goal_id: int, command: str, motivation: float | None = None
+) -> dict[str, Any]:
+    """Apply `command` (motivation, approve, cancel, restart) to the goal with this id.
+
+    Raises `GoalNotFoundError` for an id not in the current run and `ValueError`
+    (from the agent) for a command the goal's status does not allow.
+    """
+    async with runner.lock:
+        name = runner.goal_name(goal_id)
+        if name is None:
+            raise GoalNotFoundError(goal_id)
+        try:
+            apply_goal_command(runner.agent, command, name, motivation)
+        except KeyError:
+            raise GoalNotFoundError(goal_id) from None
+        rows = await asyncio.to_thread(
+            runner.recorder.record_command, runner.run_id, runner.tick, runner.agent
+        )
+        runner.set_goal_rows(rows)
+        view = goal_view(next(row for row in rows if row.name == name))
+        runner.publisher.goal_changed(GOAL_CHANGES[command], view)
+        return view
