@@ -58,8 +58,17 @@ class Settings(BaseSettings):
     )
     start_running: bool = Field(True, description="tick from start-up (else start paused)")
     sse_ping: float = Field(15.0, gt=0, description="seconds between SSE keep-alive pings")
-    sse_send_timeout: float = Field(
-        10.0, gt=0, description="seconds a single SSE send may take before the client is dropped"
+    sse_send_timeout: float | None = Field(
+        None,
+        gt=0,
+        description="seconds a single SSE send may take before the client is dropped "
+        "(unset: no deadline per send; a client that falls behind is dropped by its queue)",
+    )
+    snapshot_every: int = Field(
+        50,
+        ge=1,
+        description="ticks between two snapshots of the agent in the store; the ticks and "
+        "commands in between are replayed on restart",
     )
     history: HistorySettings = Field(default_factory=HistorySettings)
 

@@ -2,7 +2,9 @@
 
 The migration scripts live in ``migrations/`` at the top of the repository (the editable
 install finds them next to the ``app`` package); ``alembic.ini`` there serves the
-``alembic`` command line, `upgrade` serves the service and the tests.
+``alembic`` command line, `upgrade` serves the service and the tests. `upgrade` holds
+the store's migration lock (`app.store.lock.migration_lock`), so two processes starting
+on a fresh file migrate one after the other: the second finds the schema at head.
 """
 
 from __future__ import annotations
@@ -12,6 +14,8 @@ from pathlib import Path
 from alembic import command
 from alembic.config import Config
 from sqlalchemy import Engine
+
+from app.store.lock import migration_lock
 
 MIGRATIONS = Path(__file__).resolve().parents[2] / "migrations"
 
@@ -26,6 +30,9 @@ def alembic_config() -> Config:
 def upgrade(engine: Engine, revision: str = "head") -> None:
     """Bring the database behind `engine` to `revision` (normally the newest)."""
     config = alembic_config()
-    with engine.begin() as connection:
+    with (
+        migration_lock(engine.url.render_as_string(hide_password=False)),
+        engine.begin() as connection,
+    ):
         config.attributes["connection"] = connection
         command.upgrade(config, revision)

@@ -1,7 +1,9 @@
 """Typed SQLAlchemy 2 models of the on-board store (§3.4).
 
-A *run* is one scenario played with one seed; it keeps the agent's latest snapshot so a
-restarted service continues it exactly. Goals, behaviours and tags read belong to a
+A *run* is one scenario played with one seed; it keeps a recent snapshot of the agent
+(`Run.tick` is the tick it was taken at) and the journal of goal commands since
+(`CommandRow`), so a restarted service continues it exactly by replaying the ticks and
+commands after the snapshot. Goals, behaviours and tags read belong to a
 run and mirror what the robot learned; the tick history keeps, per tick, the selected
 behaviour, the energies and the robot's position.
 
@@ -157,4 +159,22 @@ class TickRow(Base):
     x: Mapped[int | None] = mapped_column(Integer, nullable=True)
     y: Mapped[int | None] = mapped_column(Integer, nullable=True)
     goal_changes: Mapped[list[dict[str, Any]]] = mapped_column(JSON, default=list)
+    created: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow)
+
+
+class CommandRow(Base):
+    """A goal command a person gave, journalled until the run's next snapshot.
+
+    `tick` is the agent's tick when it was applied (after that tick, before the next);
+    replaying the journal in id order over the snapshot gives the run's state back.
+    """
+
+    __tablename__ = "commands"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    run_id: Mapped[int] = mapped_column(ForeignKey("runs.id", ondelete="CASCADE"), index=True)
+    tick: Mapped[int] = mapped_column(Integer)
+    command: Mapped[str] = mapped_column(String(16))
+    goal: Mapped[str] = mapped_column(String(500))
+    motivation: Mapped[float | None] = mapped_column(Float, nullable=True)
     created: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow)

@@ -1,7 +1,8 @@
 """Repository functions: every read and write of the store goes through here.
 
 They take a `Session` and keyword arguments and leave committing to the caller, so the
-tick loop writes one tick (history row, tags, goals, run snapshot) in one transaction.
+tick loop writes one tick (history row, tags, goals, now and then the run snapshot) in one
+transaction.
 """
 
 from __future__ import annotations
@@ -10,11 +11,19 @@ from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from sqlalchemy import delete, func, select
+from sqlalchemy import delete, func, insert, select, update
 from sqlalchemy.orm import Session
 
 from app.engine.vocabulary import GoalStatus
-from app.store.models import BehaviourRow, GoalRow, Run, TagRead, TickRow, utcnow
+from app.store.models import (
+    BehaviourRow,
+    CommandRow,
+    GoalRow,
+    Run,
+    TagRead,
+    TickRow,
+    utcnow,
+)
 
 
 @dataclass(frozen=True)
@@ -79,11 +88,51 @@ def create_run(
 
 
 def save_snapshot(session: Session, *, run_id: int, tick: int, snapshot: dict[str, Any]) -> None:
-    """Record the agent's state after `tick`, from which a restart continues."""
-    run = session.get_one(Run, run_id)
-    run.tick = tick
-    run.snapshot = snapshot
-    run.updated = utcnow()
+    """Record the agent's state after `tick`, from which a restart continues, and empty
+    the run's command journal (the snapshot includes every command written before it)."""
+    session.execute(
+        update(Run)
+        .where(Run.id == run_id)
+        .values(tick=tick, snapshot=snapshot, updated=utcnow())
+        .execution_options(synchronize_session=False)
+    )
+    session.execute(delete(CommandRow).where(CommandRow.run_id == run_id))
+
+
+# --- the command journal ------------------------------------------------------------
+
+
+def add_command(
+    session: Session,
+    *,
+    run_id: int,
+    tick: int,
+    command: str,
+    goal: str,
+    motivation: float | None,
+) -> None:
+    """Journal a goal command applied after `tick` (until the next snapshot)."""
+    session.execute(
+        insert(CommandRow).values(
+            run_id=run_id,
+            tick=tick,
+            command=command,
+            goal=goal,
+            motivation=motivation,
+            created=utcnow(),
+        )
+    )
+
+
+def journal(session: Session, *, run_id: int) -> list[CommandRow]:
+    """The run's commands since its snapshot, in the order they were applied."""
+    query = select(CommandRow).where(CommandRow.run_id == run_id).order_by(CommandRow.id)
+    return list(session.scalars(query))
+
+
+def last_tick(session: Session, *, run_id: int) -> int | None:
+    """The newest tick in the run's history, or None."""
+    return session.scalar(select(func.max(TickRow.tick)).where(TickRow.run_id == run_id))
 
 
 # --- ticks ------------------------------------------------------------------------
@@ -98,19 +147,20 @@ def add_tick(
     energies: dict[str, float],
     position: Sequence[int] | None,
     goal_changes: list[dict[str, Any]],
-) -> TickRow:
-    """Append one tick to the run's history."""
-    row = TickRow(
-        run_id=run_id,
-        tick=tick,
-        selected=selected,
-        energies=energies,
-        x=None if position is None else int(position[0]),
-        y=None if position is None else int(position[1]),
-        goal_changes=goal_changes,
+) -> None:
+    """Append one tick to the run's history (a Core insert: it runs every tick)."""
+    session.execute(
+        insert(TickRow).values(
+            run_id=run_id,
+            tick=tick,
+            selected=selected,
+            energies=energies,
+            x=None if position is None else int(position[0]),
+            y=None if position is None else int(position[1]),
+            goal_changes=goal_changes,
+            created=utcnow(),
+        )
     )
-    session.add(row)
-    return row
 
 
 def prune_ticks(session: Session, *, run_id: int, keep: int) -> int:
@@ -202,6 +252,21 @@ def sync_goals(session: Session, *, run_id: int, goals: Iterable[GoalRecord]) ->
             row.updated = utcnow()
     session.flush()
     return sorted(existing.values(), key=lambda row: row.id)
+
+
+def update_goal(session: Session, *, run_id: int, goal: GoalRecord) -> None:
+    """Write one goal's motivation, status and source (after a command changed it)."""
+    session.execute(
+        update(GoalRow)
+        .where(GoalRow.run_id == run_id, GoalRow.name == goal.name)
+        .values(
+            motivation=goal.motivation,
+            status=goal.status,
+            source_tag=goal.source_tag,
+            updated=utcnow(),
+        )
+        .execution_options(synchronize_session=False)
+    )
 
 
 def list_goals(session: Session, *, run_id: int) -> list[GoalRow]:

@@ -2,11 +2,13 @@
 
 `create_app(settings)` builds the app: the JSON API and SSE stream (`app.web.routes`),
 the GUI pages (`app.web.routes.pages`) and their static files at ``/static``. Its
-lifespan, in order: opens the database engine, runs the Alembic migrations (the only
-source of the schema), builds the broadcaster and the runner, which continues the run
-in the store or starts a new one, and starts the runner's loop task; on shutdown it
-stops the loop (waiting for a tick in progress), ends every SSE stream and disposes the
-engine. The lifespan's state is `ServiceState` on ``app.state.service``.
+lifespan, in order: takes the store's writer lock (`app.store.lock`: a second service
+on the same SQLite file refuses to start), opens the database engine, runs the Alembic
+migrations (the only source of the schema), builds the broadcaster and the runner,
+which continues the run in the store or starts a new one, and starts the runner's loop
+task; on shutdown it stops the loop (waiting for a tick in progress, then writing the
+agent's snapshot), ends every SSE stream, disposes the engine and releases the lock.
+The lifespan's state is `ServiceState` on ``app.state.service``.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from fastapi.staticfiles import StaticFiles
 
 from app.settings import Settings, get_settings
 from app.store.db import make_engine, make_sessionmaker
+from app.store.lock import WriterLock, writer_lock
 from app.store.migrate import upgrade
 from app.web.broadcaster import Broadcaster
 from app.web.deps import ServiceState
@@ -33,12 +36,20 @@ from app.web.runner import AgentFactory, Runner
 logger = logging.getLogger(__name__)
 
 
-def create_app(settings: Settings | None = None, *, agents: AgentFactory | None = None) -> FastAPI:
-    """The service's app; `settings` default to `get_settings()`, `agents` to the real agent."""
+def create_app(
+    settings: Settings | None = None,
+    *,
+    agents: AgentFactory | None = None,
+    writer: WriterLock | None = None,
+) -> FastAPI:
+    """The service's app; `settings` default to `get_settings()`, `agents` to the real
+    agent; `writer` is the store's writer lock when the caller took it already (`dbn
+    serve` does, to refuse cleanly), else the lifespan takes it."""
     settings = settings or get_settings()
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        lock = writer if writer is not None else writer_lock(settings.database_url)
         engine = make_engine(settings.database_url)
         try:
             await asyncio.to_thread(upgrade, engine)
@@ -65,6 +76,8 @@ def create_app(settings: Settings | None = None, *, agents: AgentFactory | None 
                 del app.state.service
         finally:
             engine.dispose()
+            if writer is None:
+                lock.release()
             logger.info("service stopped")
 
     app = FastAPI(

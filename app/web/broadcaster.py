@@ -14,28 +14,42 @@ from before a restart), in which case the SSE route sends it a full snapshot fir
 Connecting and leaving publish the client count as a ``clients`` event (figure 5-9's
 "Connected Client").
 
+Each event is encoded once, when it is published (`Event.frame`, the SSE bytes): every
+client, and every replay, sends that same object.
+
 Event names and payloads are documented in `app.web.routes.events`.
 """
 
 from __future__ import annotations
 
 import asyncio
+import json
 import logging
 import time
 from collections import deque
 from dataclasses import dataclass, field
 from typing import Any
 
+from sse_starlette import ServerSentEvent
+
 logger = logging.getLogger(__name__)
+
+
+def encode_event(name: str, event_id: int, data: dict[str, Any]) -> bytes:
+    """One SSE frame (``id``, ``event``, JSON ``data``) as the bytes sent on the wire."""
+    text = json.dumps(data, ensure_ascii=False, separators=(",", ":"), allow_nan=False)
+    return ServerSentEvent(data=text, event=name, id=str(event_id)).encode()
 
 
 @dataclass(frozen=True)
 class Event:
-    """One server-sent event: id, name (`event:` field) and JSON-able data."""
+    """One server-sent event: id, name (`event:` field), JSON-able data, and `frame`,
+    the event encoded once for every client."""
 
     id: int
     name: str
     data: dict[str, Any]
+    frame: bytes = field(repr=False)
 
 
 @dataclass(eq=False)
@@ -94,7 +108,7 @@ class Broadcaster:
 
     def _publish(self, name: str, data: dict[str, Any]) -> Event:
         self._last_id += 1
-        event = Event(self._last_id, name, data)
+        event = Event(self._last_id, name, data, encode_event(name, self._last_id, data))
         self._replay.append(event)
         return event
 

@@ -1,16 +1,22 @@
 """The commands that steer the runner, each under `Runner.lock` so none interleaves with
 a tick: pause, resume, step, tick rate, reset, and the goal commands of §3.4, §3.5 and
-§5.1.3 (motivation, approve, cancel, restart). A goal command is written to the store
-before it returns, so a restart right after it keeps it.
+§5.1.3 (motivation, approve, cancel, restart).
+
+A goal command changes the agent under the lock and queues its journal entry there (so
+it is written in the order the agent changed), then releases the lock and waits for the
+write: it is acknowledged only once it is in the store, so a restart right after it,
+even a kill -9, keeps it. A reset builds and writes the new run without the lock and
+takes it only to swap the run in.
 """
 
 from __future__ import annotations
 
-import asyncio
 import math
 from typing import Any
 
-from app.web.convert import goal_view
+from app.store.repository import GoalRecord
+from app.web.convert import goal_records
+from app.web.recorder import CommandRecord
 from app.web.runner import MAX_TICK_RATE, Runner
 
 GOAL_CHANGES = {
@@ -30,15 +36,20 @@ class ScenarioNotAllowedError(ValueError):
     """A reset named a scenario that is neither built in nor the configured one."""
 
 
+class CommandNotSavedError(RuntimeError):
+    """The command was applied but could not be written to the store."""
+
+
 # --- runner commands ----------------------------------------------------------------
 
 
 async def pause(runner: Runner) -> dict[str, Any]:
-    """Stop ticking (a tick in progress finishes)."""
+    """Stop ticking (a tick in progress finishes, and is written, first)."""
     async with runner.lock:
         if runner.running:
             runner.running = False
             runner.publisher.runner_changed()
+    await runner.settled()
     return runner.status()
 
 
@@ -74,10 +85,11 @@ async def reset(runner: Runner, scenario: str, seed: int) -> dict[str, Any]:
         raise ScenarioNotAllowedError(
             f"unknown scenario {scenario!r}; available: {', '.join(runner.scenarios())}"
         )
+    adopted = await runner.recorder.submit(runner.recorder.new_run, scenario, seed)
     async with runner.lock:
-        runner.adopt(await asyncio.to_thread(runner.recorder.new_run, scenario, seed))
+        runner.adopt(adopted)
         runner.publisher.runner_changed()
-        runner.publisher.snapshot_to_all()
+    await runner.publisher.snapshot_to_all()
     return runner.status()
 
 
@@ -105,21 +117,40 @@ async def goal_command(
 ) -> dict[str, Any]:
     """Apply `command` (motivation, approve, cancel, restart) to the goal with this id.
 
-    Raises `GoalNotFoundError` for an id not in the current run and `ValueError`
-    (from the agent) for a command the goal's status does not allow.
+    Raises `GoalNotFoundError` for an id not in the current run, `ValueError` (from the
+    agent) for a command the goal's status does not allow and `CommandNotSavedError`
+    when the store could not take it.
     """
     async with runner.lock:
         name = runner.goal_name(goal_id)
         if name is None:
             raise GoalNotFoundError(goal_id)
+        agent = runner.agent
         try:
-            apply_goal_command(runner.agent, command, name, motivation)
+            apply_goal_command(agent, command, name, motivation)
         except KeyError:
             raise GoalNotFoundError(goal_id) from None
-        rows = await asyncio.to_thread(
-            runner.recorder.record_command, runner.run_id, runner.tick, runner.agent
-        )
-        runner.set_goal_rows(rows)
-        view = goal_view(next(row for row in rows if row.name == name))
+        goal = _goal_record(agent, name)
+        record = CommandRecord(runner.run_id, runner.agent_tick, command, goal, motivation)
+        written = runner.recorder.submit(runner.recorder.record_command, record)
+    try:
+        await written
+    except Exception as error:
+        runner.snapshot_due = True  # the agent has it: the next tick's snapshot keeps it
+        runner.record_error(f"writing a goal command: {type(error).__name__}: {error}")
+        raise CommandNotSavedError(f"the {command} command could not be saved: {error}") from None
+    view = {
+        "id": goal_id,
+        "name": goal.name,
+        "motivation": goal.motivation,
+        "status": goal.status.value,
+        "source": goal.source_tag,
+    }
+    if record.run_id == runner.run_id:
+        runner.set_goal(view)
         runner.publisher.goal_changed(GOAL_CHANGES[command], view)
-        return view
+    return view
+
+
+def _goal_record(agent: Any, name: str) -> GoalRecord:
+    return next(g for g in goal_records(agent.goals()) if g.name == name)

@@ -1,18 +1,37 @@
-"""The recorder: everything the runner writes to the store, one transaction each.
+"""The recorder: everything the runner writes to the store, one transaction each, in one
+writer thread, in the order the agent changed.
 
-`open_run` continues the newest run (restoring the agent from its snapshot) or starts a
-new one and mirrors its goals and behaviours; `record_tick` writes one tick (history
-row, tags read, goals and behaviours learned, the agent's snapshot, an occasional
-pruning of the history); `record_command` writes what a goal command changed. The
-runner is the store's only writer and calls these in the order the agent changed.
+What is written:
+
+- `record_tick`: one tick (history row, tags read, the goals and behaviours it taught)
+  and, every `snapshot_every` ticks, the agent's snapshot (which empties the command
+  journal and prunes the history to `history.ticks_kept`);
+- `record_command`: a goal command, journalled (``commands``) together with the goal's
+  new row, before the command is acknowledged;
+- `record_snapshot`: the agent's snapshot alone (at shutdown, after a failed tick);
+- `open_run` / `new_run`: continue the newest run or start one.
+
+The agent is deterministic from its snapshot: continuing a run restores the snapshot
+and replays, in order, the ticks in the history after it and the journalled commands
+between them (`replay`), checking each replayed tick against its stored row, then
+takes a fresh snapshot. So a run killed at any moment continues from its last written
+tick with every learned goal, behaviour and accepted command, while a tick writes one
+small history row instead of the whole snapshot (25 KB on ``dbn-cake``).
+
+The writer thread is a single-worker executor: `submit` queues work at once and
+returns a future, so work submitted under the runner's lock is written in the order the
+agent changed, while the lock is released before the write (commands and views need
+not wait for the disk).
 """
 
 from __future__ import annotations
 
+import asyncio
 import dataclasses
 import logging
-from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from sqlalchemy.orm import Session, sessionmaker
 
@@ -20,16 +39,15 @@ from app.scenarios.loader import load_scenario
 from app.scenarios.schema import ScenarioSpec
 from app.settings import Settings
 from app.store import repository
-from app.store.models import GoalRow
-from app.web.convert import behaviour_records, goal_records, tag_records
+from app.store.models import CommandRow, GoalRow, TickRow
+from app.web.convert import behaviour_records, goal_records, jsonable
 
 if TYPE_CHECKING:
     from app.web.runner import AgentFactory, AgentLike
 
 logger = logging.getLogger(__name__)
 
-PRUNE_EVERY = 100
-"""Ticks between two prunings of the tick history to `history.ticks_kept`."""
+T = TypeVar("T")
 
 
 @dataclasses.dataclass
@@ -45,17 +63,59 @@ class Adopted:
     goals: list[GoalRow] = dataclasses.field(default_factory=list)
 
 
+@dataclasses.dataclass(frozen=True)
+class TickRecord:
+    """Everything one tick writes, taken from the agent under the runner's lock."""
+
+    run_id: int
+    result: dict[str, Any]
+    tags: list[repository.TagRecord]
+    goals: list[repository.GoalRecord] | None = None
+    """Every goal, when the tick changed or learned one."""
+    behaviours: list[repository.BehaviourRecord] | None = None
+    """Every behaviour, when the tick learned one."""
+    snapshot: dict[str, Any] | None = None
+    network: dict[str, Any] | None = None
+    """The network view, when its structure changed (published, not stored)."""
+
+    @property
+    def tick(self) -> int:
+        return int(self.result["tick"])
+
+
+@dataclasses.dataclass(frozen=True)
+class CommandRecord:
+    """A goal command as journalled: applied after `tick`, and the goal it left."""
+
+    run_id: int
+    tick: int
+    command: str
+    goal: repository.GoalRecord
+    motivation: float | None = None
+
+
 @dataclasses.dataclass
 class TickWritten:
-    """What a tick wrote, for the events published after it."""
+    """What a tick wrote, for the post-tick hooks."""
 
-    result: dict[str, Any]
+    record: TickRecord
     goals: list[GoalRow] | None = None
-    network: dict[str, Any] | None = None
+
+    @property
+    def result(self) -> dict[str, Any]:
+        return self.record.result
+
+    @property
+    def network(self) -> dict[str, Any] | None:
+        return self.record.network
+
+
+CommandApplier = Callable[[Any, str, str, "float | None"], None]
+"""Applies one goal command to an agent (`app.web.commands.apply_goal_command`)."""
 
 
 class Recorder:
-    """Writes runs, ticks and commands; see the module docstring."""
+    """Writes runs, ticks, commands and snapshots; see the module docstring."""
 
     def __init__(
         self,
@@ -63,27 +123,45 @@ class Recorder:
         settings: Settings,
         sessions: sessionmaker[Session],
         agents: AgentFactory,
+        apply_command: CommandApplier,
         on_error: Callable[[str], None],
     ) -> None:
         self.settings = settings
         self.sessions = sessions
         self.agents = agents
+        self.apply_command = apply_command
         self.on_error = on_error
-        self._ticks_since_prune = 0
+        self._writer = ThreadPoolExecutor(max_workers=1, thread_name_prefix="dbn-recorder")
+
+    def submit(self, work: Callable[..., T], *args: Any) -> asyncio.Future[T]:
+        """Queue `work(*args)` on the writer thread now; await the future for its result."""
+        return asyncio.get_running_loop().run_in_executor(self._writer, work, *args)
+
+    def close(self) -> None:
+        """Finish the queued writes and stop the writer thread."""
+        self._writer.shutdown(wait=True)
 
     # --- runs -----------------------------------------------------------------------
 
     def open_run(self) -> Adopted:
         """Continue the newest run, or start one of the configured scenario and seed."""
-        with self.sessions.begin() as session:
-            return self._continue_run(session) or self._new_run(
-                session, self.settings.scenario, self.settings.seed
-            )
+        return self._continue_run() or self.new_run(self.settings.scenario, self.settings.seed)
 
     def new_run(self, scenario: str, seed: int) -> Adopted:
         """Start a new run of `scenario` with `seed` (the old run stays in the store)."""
+        spec = load_scenario(scenario)
+        agent = self.agents.create(spec, seed=seed, require_approval=self.settings.require_approval)
         with self.sessions.begin() as session:
-            return self._new_run(session, scenario, seed)
+            run = repository.create_run(
+                session,
+                scenario=scenario,
+                seed=seed,
+                require_approval=self.settings.require_approval,
+                snapshot=agent.snapshot(),
+            )
+            adopted = self._mirror(session, Adopted(run.id, scenario, seed, spec, agent, 0))
+        logger.info("started run %d (%s, seed %d)", adopted.run_id, scenario, seed)
+        return adopted
 
     def _wants_new_run(self, run_scenario: str, run_seed: int) -> bool:
         explicit = self.settings.model_fields_set
@@ -91,35 +169,92 @@ class Recorder:
             "seed" in explicit and self.settings.seed != run_seed
         )
 
-    def _continue_run(self, session: Session) -> Adopted | None:
-        run = repository.latest_run(session)
-        if run is None or run.snapshot is None or self._wants_new_run(run.scenario, run.seed):
-            return None
+    def _continue_run(self) -> Adopted | None:
+        with self.sessions() as session:
+            run = repository.latest_run(session)
+            if run is None or run.snapshot is None or self._wants_new_run(run.scenario, run.seed):
+                return None
+            run_id, scenario, seed, tick, snapshot = (
+                run.id,
+                run.scenario,
+                run.seed,
+                run.tick,
+                run.snapshot,
+            )
+            commands = repository.journal(session, run_id=run_id)
+            ticks = repository.ticks_after(session, run_id=run_id, after=tick, limit=10**9)
         try:
-            spec = load_scenario(run.scenario)
-            agent = self.agents.restore(spec, run.snapshot)
+            spec = load_scenario(scenario)
+            agent = self.agents.restore(spec, snapshot)
         except Exception as error:
-            logger.exception("cannot continue run %d; starting a new one", run.id)
-            self.on_error(f"restoring run {run.id}: {error}")
+            logger.exception("cannot continue run %d; starting a new one", run_id)
+            self.on_error(f"restoring run {run_id}: {error}")
             return None
+        now = self.replay(run_id, agent, tick, commands, ticks)
         logger.info(
-            "continuing run %d (%s, seed %d) at tick %d", run.id, run.scenario, run.seed, run.tick
+            "continuing run %d (%s, seed %d) at tick %d (snapshot of tick %d, %d ticks and "
+            "%d commands replayed)",
+            run_id,
+            scenario,
+            seed,
+            now,
+            tick,
+            now - tick,
+            len(commands),
         )
-        return self._mirror(session, Adopted(run.id, run.scenario, run.seed, spec, agent, run.tick))
+        with self.sessions.begin() as session:
+            if now != tick or commands:
+                repository.save_snapshot(
+                    session, run_id=run_id, tick=now, snapshot=agent.snapshot()
+                )
+            return self._mirror(session, Adopted(run_id, scenario, seed, spec, agent, now))
 
-    def _new_run(self, session: Session, scenario: str, seed: int) -> Adopted:
-        spec = load_scenario(scenario)
-        agent = self.agents.create(spec, seed=seed, require_approval=self.settings.require_approval)
-        run = repository.create_run(
-            session,
-            scenario=scenario,
-            seed=seed,
-            require_approval=self.settings.require_approval,
-            snapshot=agent.snapshot(),
-        )
-        logger.info("started run %d (%s, seed %d)", run.id, scenario, seed)
-        self._ticks_since_prune = 0
-        return self._mirror(session, Adopted(run.id, scenario, seed, spec, agent, 0))
+    def replay(
+        self,
+        run_id: int,
+        agent: AgentLike,
+        tick: int,
+        commands: Sequence[CommandRow],
+        ticks: Sequence[TickRow],
+    ) -> int:
+        """Bring `agent`, restored from the snapshot of `tick`, to the last written tick:
+        each journalled command after the tick it followed, each tick of the history
+        after the snapshot checked against its row. Returns the tick reached."""
+        stored = {row.tick: row for row in ticks}
+        last = max([tick, *stored, *(c.tick for c in commands)])
+        pending = list(commands)
+        while True:
+            while pending and pending[0].tick <= tick:
+                command = pending.pop(0)
+                try:
+                    self.apply_command(agent, command.command, command.goal, command.motivation)
+                except (KeyError, ValueError) as error:
+                    self._diverged(
+                        run_id, tick, f"command {command.command} {command.goal!r}: {error}"
+                    )
+            if tick >= last:
+                return tick
+            try:
+                result = jsonable(agent.tick().as_dict())
+            except Exception as error:
+                logger.exception("replaying run %d failed at tick %d", run_id, tick + 1)
+                self._diverged(run_id, tick + 1, f"{type(error).__name__}: {error}")
+                return tick
+            tick = int(result["tick"])
+            row = stored.get(tick)
+            if row is not None:
+                position = result.get("position")
+                if (row.selected, row.x, row.y) != (
+                    result.get("selected"),
+                    None if position is None else position[0],
+                    None if position is None else position[1],
+                ):
+                    self._diverged(run_id, tick, "the replayed tick differs from the stored one")
+
+    def _diverged(self, run_id: int, tick: int, detail: str) -> None:
+        message = f"replay of run {run_id} diverged at tick {tick}: {detail}"
+        logger.error(message)
+        self.on_error(message)
 
     def _mirror(self, session: Session, adopted: Adopted) -> Adopted:
         """Write the agent's goals and behaviours to the store (in the caller's transaction)."""
@@ -132,18 +267,12 @@ class Recorder:
         )
         return adopted
 
-    # --- ticks and commands ---------------------------------------------------------
+    # --- ticks, commands, snapshots --------------------------------------------------
 
-    def record_tick(
-        self, run_id: int, result: dict[str, Any], agent: AgentLike, network: Any
-    ) -> TickWritten:
-        """Write the tick `result` of `agent` (history, tags, goals, behaviours, snapshot)."""
-        learned = result.get("learned") or {}
-        goals_changed = bool(result.get("goal_changes") or learned.get("goals"))
-        behaviours_changed = bool(learned.get("behaviours"))
-        snapshot = agent.snapshot()
-        tick = int(result["tick"])
-        written = TickWritten(result=result, network=network)
+    def record_tick(self, record: TickRecord) -> TickWritten:
+        """Write one tick; with a snapshot, empty the journal and prune the history."""
+        result, run_id, tick = record.result, record.run_id, record.tick
+        written = TickWritten(record)
         with self.sessions.begin() as session:
             repository.add_tick(
                 session,
@@ -154,30 +283,35 @@ class Recorder:
                 position=result.get("position"),
                 goal_changes=result.get("goal_changes", []),
             )
-            repository.add_tags(session, run_id=run_id, tick=tick, tags=tag_records(result, agent))
-            if goals_changed:
-                written.goals = repository.sync_goals(
-                    session, run_id=run_id, goals=goal_records(agent.goals())
+            repository.add_tags(session, run_id=run_id, tick=tick, tags=record.tags)
+            if record.goals is not None:
+                written.goals = repository.sync_goals(session, run_id=run_id, goals=record.goals)
+            if record.behaviours is not None:
+                repository.sync_behaviours(session, run_id=run_id, behaviours=record.behaviours)
+            if record.snapshot is not None:
+                repository.save_snapshot(
+                    session, run_id=run_id, tick=tick, snapshot=record.snapshot
                 )
-            if behaviours_changed:
-                repository.sync_behaviours(
-                    session, run_id=run_id, behaviours=behaviour_records(agent.behaviours())
-                )
-            repository.save_snapshot(session, run_id=run_id, tick=tick, snapshot=snapshot)
-            self._ticks_since_prune += 1
-            if self._ticks_since_prune >= PRUNE_EVERY:
-                self._ticks_since_prune = 0
+                # the history after the snapshot is what a restart replays: never prune it
                 repository.prune_ticks(
                     session, run_id=run_id, keep=self.settings.history.ticks_kept
                 )
         return written
 
-    def record_command(self, run_id: int, tick: int, agent: AgentLike) -> list[GoalRow]:
-        """Write what a goal command changed (goals, behaviours, snapshot); the goal rows."""
+    def record_command(self, record: CommandRecord) -> None:
+        """Journal a goal command and write its goal's new state, in one transaction."""
         with self.sessions.begin() as session:
-            rows = repository.sync_goals(session, run_id=run_id, goals=goal_records(agent.goals()))
-            repository.sync_behaviours(
-                session, run_id=run_id, behaviours=behaviour_records(agent.behaviours())
+            repository.add_command(
+                session,
+                run_id=record.run_id,
+                tick=record.tick,
+                command=record.command,
+                goal=record.goal.name,
+                motivation=record.motivation,
             )
-            repository.save_snapshot(session, run_id=run_id, tick=tick, snapshot=agent.snapshot())
-        return rows
+            repository.update_goal(session, run_id=record.run_id, goal=record.goal)
+
+    def record_snapshot(self, run_id: int, tick: int, snapshot: dict[str, Any]) -> None:
+        """Write the agent's snapshot of `tick` (and empty the journal it includes)."""
+        with self.sessions.begin() as session:
+            repository.save_snapshot(session, run_id=run_id, tick=tick, snapshot=snapshot)

@@ -2,19 +2,21 @@
 
 One `Runner` owns the agent of the current run. `start` continues or starts a run
 (`Recorder.open_run`) and starts the loop task; the loop ticks at the configured rate
-while running; `stop` ends it. A tick runs ``agent.tick()`` in a worker thread under
-`lock`, is written by the `Recorder` (the store's only writer) and is then handed to the
-post-tick hooks (the `Publisher` publishes ``tick``, ``goal`` and ``network`` events). A
-failing tick is logged and counted and the loop goes on; `/healthz` reports the count,
-the last error and the last tick time.
+while running; `stop` ends it and writes the agent's snapshot. A tick runs
+``agent.tick()`` in a worker thread under `lock` and takes from the agent what the store
+needs (`TickRecord`); the lock is released, the `Recorder` (the store's only writer)
+writes it, and then the post-tick hooks run (the `Publisher` publishes ``tick``,
+``goal`` and ``network`` events). A failing tick is logged and counted and the loop goes
+on; `/healthz` reports the count, the last error and the last tick time.
 
 The commands that steer the runner (`app.web.commands`) take the same `asyncio.Lock`
-as a tick, so they never interleave with one.
+to change the agent, so they never interleave with a tick, and release it before their
+write is awaited.
 
 On start the runner continues the newest run in the store (restoring the agent from its
-snapshot, so the tick counter continues), unless the settings explicitly name another
-scenario or seed (``--scenario``/``--seed``, ``DBN_SCENARIO``/``DBN_SEED``): then, and
-when there is no run yet, it starts a new run.
+snapshot and replaying what followed, so the tick counter continues), unless the
+settings explicitly name another scenario or seed (``--scenario``/``--seed``,
+``DBN_SCENARIO``/``DBN_SEED``): then, and when there is no run yet, it starts a new run.
 """
 
 from __future__ import annotations
@@ -32,9 +34,16 @@ from app.scenarios.schema import ScenarioSpec
 from app.settings import Settings
 from app.store.models import GoalRow
 from app.web.broadcaster import Broadcaster
-from app.web.convert import goal_view, jsonable, tick_event_data
+from app.web.convert import (
+    behaviour_records,
+    goal_records,
+    goal_view,
+    jsonable,
+    tag_records,
+    tick_event_data,
+)
 from app.web.publisher import Publisher
-from app.web.recorder import Adopted, Recorder, TickWritten
+from app.web.recorder import Adopted, Recorder, TickRecord, TickWritten
 
 logger = logging.getLogger(__name__)
 
@@ -107,10 +116,13 @@ class Runner:
     ) -> None:
         self.settings = settings
         self.broadcaster = broadcaster
+        from app.web.commands import apply_goal_command
+
         self.recorder = Recorder(
             settings=settings,
             sessions=sessions,
             agents=agents or DefaultAgentFactory(),
+            apply_command=apply_goal_command,
             on_error=self.record_error,
         )
         self.publisher = Publisher(self, broadcaster)
@@ -128,8 +140,15 @@ class Runner:
         self.seed = settings.seed
         self.spec: ScenarioSpec | None = None
         self._agent: AgentLike | None = None
-        self._goals: dict[str, GoalRow] = {}
+        self.agent_tick = 0
+        """The agent's own tick count (ahead of `tick` while a tick is being written)."""
+        self._goals: dict[str, dict[str, Any]] = {}
         self._last_tick: dict[str, Any] | None = None
+        self._since_snapshot = 0
+        self.snapshot_due = False
+        """Take a snapshot at the next tick (a write failed: the store is behind)."""
+        self._settled: asyncio.Future[None] | None = None
+        """Done once the newest tick is written and published."""
         self._wake = asyncio.Event()
         self._stop = asyncio.Event()
         self._task: asyncio.Task[None] | None = None
@@ -149,7 +168,7 @@ class Runner:
 
     async def start(self) -> None:
         """Continue or start a run, then start the loop task."""
-        self.adopt(await asyncio.to_thread(self.recorder.open_run))
+        self.adopt(await self.recorder.submit(self.recorder.open_run))
         self._stop.clear()
         self._task = asyncio.create_task(self._loop(), name="dbn-runner")
         self._task.add_done_callback(self._loop_ended)
@@ -162,12 +181,29 @@ class Runner:
         self.record_error(f"runner loop ended: {reason}")
 
     async def stop(self) -> None:
-        """Ask the loop to stop and wait for it (a tick in progress finishes first)."""
+        """Stop the loop (a tick in progress finishes first), write the agent's snapshot
+        and finish every queued write."""
         self._stop.set()
         self._wake.set()
         if self._task is not None:
             # a loop that already ended (it never should) must not fail the shutdown
             await asyncio.gather(self._task, return_exceptions=True)
+        if self._agent is not None:
+            try:
+                await self.checkpoint()
+            except Exception:
+                logger.exception("cannot write the snapshot at shutdown")
+        await asyncio.to_thread(self.recorder.close)
+
+    async def checkpoint(self) -> None:
+        """Write the agent's snapshot now (the journal and the history stay replayable)."""
+        async with self.lock:
+            snapshot = await asyncio.to_thread(self.agent.snapshot)
+            written = self.recorder.submit(
+                self.recorder.record_snapshot, self.run_id, self.agent_tick, snapshot
+            )
+            self._since_snapshot = 0
+        await written
 
     def wake(self) -> None:
         """Let the loop re-read `running` and `tick_rate` now."""
@@ -181,8 +217,11 @@ class Runner:
         self.scenario = adopted.scenario
         self.seed = adopted.seed
         self.tick = adopted.tick
+        self.agent_tick = adopted.tick
         self.set_goal_rows(adopted.goals)
         self._last_tick = None
+        self._since_snapshot = 0
+        self.snapshot_due = False
 
     async def _loop(self) -> None:
         logger.info("runner loop started")
@@ -212,43 +251,99 @@ class Runner:
         self.last_error = message
 
     async def tick_once(self, *, only_if_running: bool = False) -> dict[str, Any] | None:
-        """One tick under the lock, written and handed to the hooks; None when it failed
-        (or, with `only_if_running`, when the runner was paused or stopped meanwhile)."""
+        """One tick: the agent ticks under the lock, the tick is written after the lock is
+        released, then the hooks run. None when it failed (or, with `only_if_running`,
+        when the runner was paused or stopped meanwhile)."""
         async with self.lock:
             if only_if_running and (not self.running or self._stop.is_set()):
                 return None
+            run_id = self.run_id
             try:
-                written = await asyncio.to_thread(self._tick_and_record)
+                record = await asyncio.to_thread(self._advance)
             except Exception as error:
-                logger.exception("tick failed (run %d after tick %d)", self.run_id, self.tick)
+                logger.exception("tick failed (run %d after tick %d)", run_id, self.agent_tick)
                 self.record_error(f"{type(error).__name__}: {error}")
+                self.snapshot_due = True  # a failed tick may have changed the agent
                 return None
-            self.tick = int(written.result["tick"])
-            self.last_tick_at = self.clock()
-            if written.goals is not None:
-                self.set_goal_rows(written.goals)
-            self._last_tick = tick_event_data(written.result)
-            for hook in self.hooks:
-                hook(written)
-            return written.result
+            pending = self.recorder.submit(self.recorder.record_tick, record)
+            settled = self._settled = asyncio.get_running_loop().create_future()
+        try:
+            written = await pending
+        except Exception as error:
+            logger.exception("writing tick %d of run %d failed", record.tick, run_id)
+            self.record_error(f"writing tick {record.tick}: {type(error).__name__}: {error}")
+            self.snapshot_due = True
+            return None
+        else:
+            if run_id == self.run_id:  # not a tick of a run a reset replaced meanwhile
+                self._tick_written(written)
+            return record.result
+        finally:
+            settled.set_result(None)
 
-    def _tick_and_record(self) -> TickWritten:
+    async def settled(self) -> None:
+        """Wait until the newest tick is written and published."""
+        if self._settled is not None and not self._settled.done():
+            await asyncio.shield(self._settled)
+
+    def _advance(self) -> TickRecord:
+        """Tick the agent and take what the store needs (worker thread, lock held)."""
         agent = self.agent
         result = jsonable(agent.tick().as_dict())
-        network = jsonable(agent.network()) if result.get("network_changed") else None
-        return self.recorder.record_tick(self.run_id, result, agent, network)
+        self.agent_tick = int(result["tick"])
+        learned = result.get("learned") or {}
+        goals_changed = bool(result.get("goal_changes") or learned.get("goals"))
+        self._since_snapshot += 1
+        snapshot = None
+        if self.snapshot_due or self._since_snapshot >= self.settings.snapshot_every:
+            snapshot = agent.snapshot()
+            self._since_snapshot = 0
+            self.snapshot_due = False
+        return TickRecord(
+            run_id=self.run_id,
+            result=result,
+            tags=tag_records(result, agent),
+            goals=goal_records(agent.goals()) if goals_changed else None,
+            behaviours=(
+                behaviour_records(agent.behaviours()) if learned.get("behaviours") else None
+            ),
+            snapshot=snapshot,
+            network=jsonable(agent.network()) if result.get("network_changed") else None,
+        )
+
+    def _tick_written(self, written: TickWritten) -> None:
+        self.tick = max(self.tick, written.record.tick)
+        self.last_tick_at = self.clock()
+        if written.goals is not None:
+            self.set_goal_rows(written.goals)
+        self._last_tick = tick_event_data(written.result)
+        for hook in self.hooks:
+            try:
+                hook(written)
+            except Exception:  # a subscriber's failure must not stop the robot
+                logger.exception("post-tick hook failed")
 
     # --- goals of the run ---------------------------------------------------------
 
     def set_goal_rows(self, rows: list[GoalRow]) -> None:
-        self._goals = {row.name: row for row in rows}
+        self._goals = {row.name: goal_view(row) for row in rows}
 
-    def goal_row(self, name: str) -> GoalRow | None:
+    def set_goal(self, view: dict[str, Any]) -> None:
+        """Keep a goal's view after a command wrote it."""
+        self._goals[str(view["name"])] = view
+
+    def goal(self, name: str) -> dict[str, Any] | None:
+        """The goal's view as last written (None before its first write)."""
         return self._goals.get(name)
 
     def goal_name(self, goal_id: int) -> str | None:
         """The name of the current run's goal with this id, or None."""
-        return next((r.name for r in self._goals.values() if r.id == goal_id), None)
+        return next((g["name"] for g in self._goals.values() if g["id"] == goal_id), None)
+
+    @property
+    def last_tick(self) -> dict[str, Any] | None:
+        """The last published ``tick`` event's data (None before the first tick)."""
+        return self._last_tick
 
     # --- views --------------------------------------------------------------------
 
@@ -284,30 +379,19 @@ class Runner:
 
     def goals(self) -> list[dict[str, Any]]:
         """Every goal of the run as the `goal` event shows it, in the order learned."""
-        return [goal_view(row) for row in sorted(self._goals.values(), key=lambda r: r.id)]
+        return sorted(self._goals.values(), key=lambda g: int(g["id"]))
 
     async def view(self, name: str) -> Any:
-        """One of the agent's views (`behaviours`, `network`, `world`, `state`), consistent
-        with the last tick."""
-        async with self.lock:
-            return self._view(name)
+        """One of the agent's views (`behaviours`, `network`, `world`, `state`), as of the
+        last change (one copy shared by every reader until the next tick or command)."""
+        return getattr(await self.publisher.views(), name)
 
-    def _view(self, name: str) -> Any:
-        views: dict[str, Callable[[], Any]] = {
-            "behaviours": self.agent.behaviours,
-            "network": self.agent.network,
-            "world": self.agent.world,
-            "state": self.agent.state,
-        }
-        return jsonable(views[name]())
-
-    def snapshot_locked(self) -> dict[str, Any]:
-        """The `snapshot` event's payload; the caller holds the lock."""
+    def capture_views(self) -> dict[str, Any]:
+        """The agent's views as it returns them (fresh data); the caller holds the lock."""
+        agent = self.agent
         return {
-            "runner": self.status(),
-            "goals": self.goals(),
-            "network": self._view("network"),
-            "world": self._view("world"),
-            "behaviours": self._view("behaviours"),
-            "tick": self._last_tick,
+            "network": agent.network(),
+            "world": agent.world(),
+            "behaviours": agent.behaviours(),
+            "state": agent.state(),
         }

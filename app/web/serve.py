@@ -70,10 +70,16 @@ def cmd_serve(args: argparse.Namespace) -> int:
     import uvicorn
 
     from app.scenarios.loader import load_scenario
+    from app.store.lock import StoreBusyError, writer_lock
     from app.web.app import create_app
 
     settings = settings_from_args(args)
     load_scenario(settings.scenario)  # fail early, with the loader's message
+    try:
+        writer = writer_lock(settings.database_url)  # one writer per store
+    except StoreBusyError as error:
+        print(f"dbn: error: {error}", file=sys.stderr)
+        return 3
     family = socket.AF_INET6 if ":" in settings.host else socket.AF_INET
     try:
         sock = socket.create_server((settings.host, settings.port), family=family)
@@ -82,12 +88,13 @@ def cmd_serve(args: argparse.Namespace) -> int:
             f"dbn: error: cannot listen on {settings.host}:{settings.port}: {error}",
             file=sys.stderr,
         )
+        writer.release()
         return 2
     port = sock.getsockname()[1]
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     print(f"dbn: GUI at {gui_url(settings.host, port)}  (API docs at /docs)", flush=True)
     config = uvicorn.Config(
-        create_app(settings),
+        create_app(settings, writer=writer),
         log_level="info",
         timeout_graceful_shutdown=5,
         lifespan="on",
@@ -99,5 +106,6 @@ def cmd_serve(args: argparse.Namespace) -> int:
         pass
     finally:
         sock.close()
+        writer.release()
     print("dbn: stopped", flush=True)
     return 0

@@ -277,17 +277,21 @@ async def test_events_when_reconnecting_after_service_restart_then_snapshot_of_c
 
 
 async def test_event_stream_when_client_falls_behind_then_dropped_and_stream_ends() -> None:
-    import asyncio
     from types import SimpleNamespace
 
-    from app.web.broadcaster import Broadcaster
-    from app.web.routes.events import event_stream
+    from app.web.broadcaster import Broadcaster, encode_event
+    from app.web.routes.events import RETRY_FRAME, event_stream
 
     broadcaster = Broadcaster(queue_size=2, first_id=1)
-    runner = SimpleNamespace(lock=asyncio.Lock(), snapshot_locked=lambda: {"runner": {}})
-    frames = event_stream(SimpleNamespace(runner=runner, broadcaster=broadcaster), None)
+    shared = SimpleNamespace(event_id=0, snapshot_frame=encode_event("snapshot", 0, {}))
+
+    async def snapshot() -> Any:
+        return shared
+
+    frames = event_stream(broadcaster, snapshot, None)
     with anyio.fail_after(5):
-        assert (await anext(frames)).event == "snapshot"
+        assert await anext(frames) == RETRY_FRAME
+        assert await anext(frames) is shared.snapshot_frame
         assert broadcaster.client_count == 1
         for tick in range(5):  # the client reads nothing meanwhile
             broadcaster.publish("tick", {"tick": tick})

@@ -40,7 +40,7 @@ def test_migrations_when_applied_to_empty_file_then_every_table_exists(tmp_path:
         tables = set(inspect(engine).get_table_names())
     finally:
         engine.dispose()
-    assert tables == {"alembic_version", "runs", "tags", "goals", "behaviours", "ticks"}
+    assert tables == {"alembic_version", "runs", "tags", "goals", "behaviours", "ticks", "commands"}
 
 
 def test_migrations_when_downgraded_to_base_then_tables_gone(tmp_path: Path) -> None:

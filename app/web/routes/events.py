@@ -36,21 +36,27 @@ the live stream; the stream never replays an event twice. A client that falls
 Text from tags (goal, behaviour and object names) is untrusted: it only ever travels
 as JSON string data, and JSON escapes line breaks, so it cannot forge SSE fields; the
 GUI must insert it as text, never as HTML.
+
+Under load: every event is encoded once by the broadcaster and each client is sent the
+same bytes; the snapshot is one shared frame per version of the run (`Publisher.views`),
+built outside the runner's lock however many clients connect at once; and a send has no
+timeout scope of its own unless ``sse_send_timeout`` is set (a client that falls behind is
+dropped by its bounded queue instead).
 """
 
 from __future__ import annotations
 
 import asyncio
-import json
 import logging
-from collections.abc import AsyncIterator
-from typing import Annotated, Any
+from collections.abc import AsyncIterator, Awaitable, Callable
+from typing import Annotated, Protocol
 
 from fastapi import APIRouter, Header
-from sse_starlette import EventSourceResponse, ServerSentEvent
+from sse_starlette import EventSourceResponse
+from starlette.types import Message, Send
 
-from app.web.broadcaster import Event
-from app.web.deps import ServiceDep, ServiceState
+from app.web.broadcaster import Broadcaster, Event
+from app.web.deps import ServiceDep
 
 logger = logging.getLogger(__name__)
 
@@ -59,13 +65,17 @@ router = APIRouter(prefix="/api", tags=["events"])
 RETRY_MS = 2_000
 """Reconnection delay the browser is told to use."""
 
+RETRY_FRAME = f"retry: {RETRY_MS}\r\n\r\n".encode()
+"""Sent first on every stream (a frame with no data dispatches no event)."""
 
-def encode(
-    name: str, event_id: int, data: dict[str, Any], retry: int | None = None
-) -> ServerSentEvent:
-    """One SSE frame with JSON data."""
-    text = json.dumps(data, ensure_ascii=False, separators=(",", ":"), allow_nan=False)
-    return ServerSentEvent(data=text, event=name, id=str(event_id), retry=retry)
+
+class SnapshotLike(Protocol):
+    """A shared snapshot: the newest event id it includes and its encoded frame."""
+
+    @property
+    def event_id(self) -> int: ...
+    @property
+    def snapshot_frame(self) -> bytes: ...
 
 
 def parse_last_event_id(value: str | None) -> int | None:
@@ -79,31 +89,52 @@ def parse_last_event_id(value: str | None) -> int | None:
 
 
 async def event_stream(
-    service: ServiceState, last_event_id: int | None
-) -> AsyncIterator[ServerSentEvent]:
-    """Snapshot or missed events first, then live events until dropped or closed."""
-    runner, broadcaster = service.runner, service.broadcaster
-    async with runner.lock:
-        first: list[ServerSentEvent] = []
-        if broadcaster.backlog(last_event_id) is None:
-            first.append(encode("snapshot", broadcaster.last_id, runner.snapshot_locked()))
-        client, backlog = broadcaster.subscribe(last_event_id)
-    first.extend(encode(e.name, e.id, e.data) for e in backlog or [])
+    broadcaster: Broadcaster,
+    snapshot: Callable[[], Awaitable[SnapshotLike]],
+    last_event_id: int | None,
+) -> AsyncIterator[bytes]:
+    """Snapshot or missed events first, then live events until dropped or closed.
+
+    A client that needs a snapshot gets the shared one and then every event published
+    after it (so nothing falls between the snapshot and the live stream).
+    """
+    first = [RETRY_FRAME]
+    since = last_event_id
+    if broadcaster.backlog(last_event_id) is None:
+        shared = await snapshot()
+        first.append(shared.snapshot_frame)
+        since = shared.event_id
+    client, backlog = broadcaster.subscribe(since)
+    first.extend(event.frame for event in backlog or [])
     try:
-        for index, frame in enumerate(first):
-            if index == 0:
-                frame.retry = RETRY_MS
+        for frame in first:
             yield frame
         while True:
             event: Event | None = await client.next_event()
             if event is None:
                 break
-            yield encode(event.name, event.id, event.data)
+            yield event.frame
     except asyncio.CancelledError:
         logger.debug("SSE client disconnected")
         raise
     finally:
         broadcaster.unsubscribe(client)
+
+
+class SharedEventResponse(EventSourceResponse):
+    """sse-starlette's response; without ``send_timeout`` a send is awaited as it is,
+    with no cancel scope around it (one scope per send per client costs 12 to 34 µs,
+    the whole budget of an event shared by a hundred clients)."""
+
+    async def _send_with_timeout(self, send: Send, message: Message) -> None:
+        if self.send_timeout is not None:
+            await super()._send_with_timeout(send, message)
+            return
+        try:
+            await send(message)
+        except BaseException:
+            self._send_interrupted = True
+            raise
 
 
 @router.get(
@@ -117,8 +148,10 @@ async def events(
 ) -> EventSourceResponse:
     """The live event stream; see the module documentation for the events."""
     settings = service.settings
-    return EventSourceResponse(
-        event_stream(service, parse_last_event_id(last_event_id)),
+    return SharedEventResponse(
+        event_stream(
+            service.broadcaster, service.runner.publisher.views, parse_last_event_id(last_event_id)
+        ),
         ping=settings.sse_ping,
         send_timeout=settings.sse_send_timeout,
     )

@@ -8,7 +8,7 @@ from fastapi import APIRouter, HTTPException, status
 
 from app.store import repository
 from app.web import commands
-from app.web.commands import GoalNotFoundError
+from app.web.commands import CommandNotSavedError, GoalNotFoundError
 from app.web.convert import goal_view
 from app.web.deps import RunnerDep, SessionDep
 from app.web.runner import Runner
@@ -32,28 +32,30 @@ async def _command(
         raise HTTPException(status.HTTP_404_NOT_FOUND, f"no goal with id {goal_id}") from None
     except ValueError as error:
         raise HTTPException(status.HTTP_409_CONFLICT, str(error)) from None
+    except CommandNotSavedError as error:
+        raise HTTPException(status.HTTP_503_SERVICE_UNAVAILABLE, str(error)) from None
 
 
-@router.patch("/{goal_id}", response_model=GoalOut, responses={404: {}, 409: {}})
+@router.patch("/{goal_id}", response_model=GoalOut, responses={404: {}, 409: {}, 503: {}})
 async def update_goal(goal_id: int, body: GoalUpdate, runner: RunnerDep) -> dict[str, Any]:
     """Set the goal's motivation; 0 takes it and the behaviours serving only it out of
     the network, above 0 brings a cancelled goal back with them (§3.5)."""
     return await _command(runner, goal_id, "motivation", body.motivation)
 
 
-@router.post("/{goal_id}/approve", response_model=GoalOut, responses={404: {}, 409: {}})
+@router.post("/{goal_id}/approve", response_model=GoalOut, responses={404: {}, 409: {}, 503: {}})
 async def approve_goal(goal_id: int, runner: RunnerDep) -> dict[str, Any]:
     """Let a new goal take part in the network (§3.4, figure 3-6)."""
     return await _command(runner, goal_id, "approve")
 
 
-@router.post("/{goal_id}/cancel", response_model=GoalOut, responses={404: {}, 409: {}})
+@router.post("/{goal_id}/cancel", response_model=GoalOut, responses={404: {}, 409: {}, 503: {}})
 async def cancel_goal(goal_id: int, runner: RunnerDep) -> dict[str, Any]:
     """Withdraw the goal; it leaves the network with the behaviours serving only it (§3.5)."""
     return await _command(runner, goal_id, "cancel")
 
 
-@router.post("/{goal_id}/restart", response_model=GoalOut, responses={404: {}, 409: {}})
+@router.post("/{goal_id}/restart", response_model=GoalOut, responses={404: {}, 409: {}, 503: {}})
 async def restart_goal(goal_id: int, runner: RunnerDep) -> dict[str, Any]:
     """Make a completed goal active again, restoring its object's propositions (§5.1.3)."""
     return await _command(runner, goal_id, "restart")
