@@ -12,7 +12,9 @@ kept in a replay buffer: a client reconnecting with ``Last-Event-ID`` gets what 
 missed, or ``None`` as backlog when the id is older than the buffer (or unknown, e.g.
 from before a restart), in which case the SSE route sends it a full snapshot first.
 Connecting and leaving publish the client count as a ``clients`` event (figure 5-9's
-"Connected Client").
+"Connected Client"): at once when the count has been still for `clients_every` seconds,
+else once at the end of that interval with the count then, so 200 clients connecting
+together cost a few events sent to each of them, not 200.
 
 Each event is encoded once, when it is published (`Event.frame`, the SSE bytes): every
 client, and every replay, sends that same object.
@@ -74,9 +76,17 @@ class Broadcaster:
     """Numbered events, a replay buffer and bounded per-client queues."""
 
     def __init__(
-        self, *, replay: int = 2_000, queue_size: int = 256, first_id: int | None = None
+        self,
+        *,
+        replay: int = 2_000,
+        queue_size: int = 256,
+        first_id: int | None = None,
+        clients_every: float = 0.25,
     ) -> None:
         self._replay: deque[Event] = deque(maxlen=replay)
+        self._clients_every = clients_every
+        self._clients_at = -float("inf")
+        self._clients_timer: asyncio.TimerHandle | None = None
         self._queue_size = queue_size
         self._clients: set[Subscription] = set()
         if first_id is None:
@@ -103,7 +113,7 @@ class Broadcaster:
         """
         event = self._publish(name, data)
         if self._drop_full(event):
-            self._publish_clients()
+            self._clients_changed()
         return event
 
     def _publish(self, name: str, data: dict[str, Any]) -> Event:
@@ -127,7 +137,20 @@ class Broadcaster:
             logger.warning("dropped a slow SSE client (queue of %d full)", self._queue_size)
         return bool(slow)
 
+    def _clients_changed(self) -> None:
+        """Publish the count now, or at the end of the `clients_every` interval."""
+        if self._clients_timer is not None:
+            return  # the count is published when the timer fires
+        wait = self._clients_at + self._clients_every - time.monotonic()
+        if wait <= 0:
+            self._publish_clients()
+        else:
+            loop = asyncio.get_running_loop()
+            self._clients_timer = loop.call_later(wait, self._publish_clients)
+
     def _publish_clients(self) -> None:
+        self._clients_timer = None
+        self._clients_at = time.monotonic()
         while self._drop_full(self._publish("clients", {"count": len(self._clients)})):
             pass
 
@@ -153,7 +176,7 @@ class Broadcaster:
         backlog = self.backlog(last_event_id)
         client = Subscription(asyncio.Queue(maxsize=self._queue_size))
         self._clients.add(client)
-        self._publish_clients()
+        self._clients_changed()
         return client, backlog
 
     def unsubscribe(self, client: Subscription) -> None:
@@ -161,10 +184,13 @@ class Broadcaster:
         client.closed = True
         if client in self._clients:
             self._clients.discard(client)
-            self._publish_clients()
+            self._clients_changed()
 
     def close(self) -> None:
         """End every client's stream (service shutdown)."""
+        if self._clients_timer is not None:
+            self._clients_timer.cancel()
+            self._clients_timer = None
         for client in list(self._clients):
             client.closed = True
             try:

@@ -85,7 +85,7 @@ async def reset(runner: Runner, scenario: str, seed: int) -> dict[str, Any]:
         raise ScenarioNotAllowedError(
             f"unknown scenario {scenario!r}; available: {', '.join(runner.scenarios())}"
         )
-    adopted = await runner.recorder.submit(runner.recorder.new_run, scenario, seed)
+    adopted = await runner.recorder.run(lambda: runner.recorder.new_run(scenario, seed))
     async with runner.lock:
         runner.adopt(adopted)
         runner.publisher.runner_changed()
@@ -132,7 +132,7 @@ async def goal_command(
             raise GoalNotFoundError(goal_id) from None
         goal = _goal_record(agent, name)
         record = CommandRecord(runner.run_id, runner.agent_tick, command, goal, motivation)
-        written = runner.recorder.submit(runner.recorder.record_command, record)
+        written = runner.recorder.command(record)
     try:
         await written
     except Exception as error:

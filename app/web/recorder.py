@@ -18,10 +18,14 @@ takes a fresh snapshot. So a run killed at any moment continues from its last wr
 tick with every learned goal, behaviour and accepted command, while a tick writes one
 small history row instead of the whole snapshot (25 KB on ``dbn-cake``).
 
-The writer thread is a single-worker executor: `submit` queues work at once and
-returns a future, so work submitted under the runner's lock is written in the order the
-agent changed, while the lock is released before the write (commands and views need
-not wait for the disk).
+The writer is one thread with a queue: `tick`, `command` and `snapshot` queue their
+record at once and return a future, so records queued under the runner's lock are
+written in the order the agent changed, while the lock is released before the write
+(commands and views need not wait for the disk). The thread commits what is queued
+together (group commit: 30 clients PATCHing cost one commit, not 30); each record's
+future resolves only after the commit that holds it, so nothing is acknowledged or
+published before it is in the store. When a group fails its records are written again
+one transaction each, so only the failing one reports the error.
 """
 
 from __future__ import annotations
@@ -29,8 +33,9 @@ from __future__ import annotations
 import asyncio
 import dataclasses
 import logging
+import queue
+import threading
 from collections.abc import Callable, Sequence
-from concurrent.futures import ThreadPoolExecutor
 from typing import TYPE_CHECKING, Any, TypeVar
 
 from sqlalchemy.orm import Session, sessionmaker
@@ -113,6 +118,34 @@ class TickWritten:
 CommandApplier = Callable[[Any, str, str, "float | None"], None]
 """Applies one goal command to an agent (`app.web.commands.apply_goal_command`)."""
 
+MAX_GROUP = 256
+"""Most records committed in one transaction."""
+
+
+@dataclasses.dataclass(eq=False)
+class _Job:
+    """Work for the writer thread: `write(session)` in a group transaction, or `run()`
+    alone (opening runs), and the future to resolve on the caller's loop."""
+
+    loop: asyncio.AbstractEventLoop
+    future: asyncio.Future[Any]
+    write: Callable[[Session], Any] | None = None
+    run: Callable[[], Any] | None = None
+
+    def resolve(self, result: Any = None, error: BaseException | None = None) -> None:
+        def settle() -> None:
+            if self.future.done():
+                return
+            if error is not None:
+                self.future.set_exception(error)
+            else:
+                self.future.set_result(result)
+
+        try:
+            self.loop.call_soon_threadsafe(settle)
+        except RuntimeError:  # the loop is closed: nobody waits any more
+            pass
+
 
 class Recorder:
     """Writes runs, ticks, commands and snapshots; see the module docstring."""
@@ -131,15 +164,97 @@ class Recorder:
         self.agents = agents
         self.apply_command = apply_command
         self.on_error = on_error
-        self._writer = ThreadPoolExecutor(max_workers=1, thread_name_prefix="dbn-recorder")
+        self.commits = 0
+        """Transactions committed by the writer thread (a group counts once)."""
+        self._queue: queue.SimpleQueue[_Job | None] = queue.SimpleQueue()
+        self._thread = threading.Thread(target=self._work, name="dbn-recorder", daemon=True)
+        self._thread.start()
 
-    def submit(self, work: Callable[..., T], *args: Any) -> asyncio.Future[T]:
-        """Queue `work(*args)` on the writer thread now; await the future for its result."""
-        return asyncio.get_running_loop().run_in_executor(self._writer, work, *args)
+    # --- the writer thread ----------------------------------------------------------
+
+    def _submit(self, job: dict[str, Any]) -> asyncio.Future[Any]:
+        loop = asyncio.get_running_loop()
+        future: asyncio.Future[Any] = loop.create_future()
+        self._queue.put(_Job(loop, future, **job))
+        return future
+
+    def run(self, work: Callable[[], T]) -> asyncio.Future[T]:
+        """Run `work()` on the writer thread, in order with the records (it opens its own
+        transactions)."""
+        return self._submit({"run": work})
+
+    def write(self, work: Callable[[Session], T]) -> asyncio.Future[T]:
+        """Queue `work(session)` for the next group transaction; resolves after commit."""
+        return self._submit({"write": work})
+
+    def tick(self, record: TickRecord) -> asyncio.Future[TickWritten]:
+        """Queue one tick's record (see `record_tick`)."""
+        return self.write(lambda session: self.record_tick(session, record))
+
+    def command(self, record: CommandRecord) -> asyncio.Future[None]:
+        """Queue one goal command's journal entry (see `record_command`)."""
+        return self.write(lambda session: self.record_command(session, record))
+
+    def snapshot(self, run_id: int, tick: int, snapshot: dict[str, Any]) -> asyncio.Future[None]:
+        """Queue the agent's snapshot of `tick` (see `record_snapshot`)."""
+        return self.write(lambda session: self.record_snapshot(session, run_id, tick, snapshot))
 
     def close(self) -> None:
         """Finish the queued writes and stop the writer thread."""
-        self._writer.shutdown(wait=True)
+        if self._thread.is_alive():
+            self._queue.put(None)
+            self._thread.join()
+
+    def _work(self) -> None:
+        stopping = False
+        while not stopping:
+            first = self._queue.get()
+            if first is None:
+                return
+            jobs = [first]
+            while len(jobs) < MAX_GROUP:
+                try:
+                    more = self._queue.get_nowait()
+                except queue.Empty:
+                    break
+                if more is None:
+                    stopping = True
+                    break
+                jobs.append(more)
+            group: list[_Job] = []
+            for job in jobs:
+                if job.write is not None:
+                    group.append(job)
+                    continue
+                self._commit(group)
+                group = []
+                self._run_alone(job)
+            self._commit(group)
+
+    def _run_alone(self, job: _Job) -> None:
+        assert job.run is not None
+        try:
+            job.resolve(job.run())
+        except Exception as error:
+            job.resolve(error=error)
+
+    def _commit(self, group: list[_Job]) -> None:
+        if not group:
+            return
+        try:
+            with self.sessions.begin() as session:
+                results = [job.write(session) for job in group if job.write is not None]
+        except Exception as error:
+            if len(group) == 1:
+                logger.exception("a write failed")
+                group[0].resolve(error=error)
+                return
+            for job in group:  # again one by one: only the failing record fails
+                self._commit([job])
+            return
+        self.commits += 1
+        for job, result in zip(group, results, strict=True):
+            job.resolve(result)
 
     # --- runs -----------------------------------------------------------------------
 
@@ -269,49 +384,44 @@ class Recorder:
 
     # --- ticks, commands, snapshots --------------------------------------------------
 
-    def record_tick(self, record: TickRecord) -> TickWritten:
+    def record_tick(self, session: Session, record: TickRecord) -> TickWritten:
         """Write one tick; with a snapshot, empty the journal and prune the history."""
         result, run_id, tick = record.result, record.run_id, record.tick
         written = TickWritten(record)
-        with self.sessions.begin() as session:
-            repository.add_tick(
-                session,
-                run_id=run_id,
-                tick=tick,
-                selected=result.get("selected"),
-                energies=result.get("energies", {}),
-                position=result.get("position"),
-                goal_changes=result.get("goal_changes", []),
-            )
-            repository.add_tags(session, run_id=run_id, tick=tick, tags=record.tags)
-            if record.goals is not None:
-                written.goals = repository.sync_goals(session, run_id=run_id, goals=record.goals)
-            if record.behaviours is not None:
-                repository.sync_behaviours(session, run_id=run_id, behaviours=record.behaviours)
-            if record.snapshot is not None:
-                repository.save_snapshot(
-                    session, run_id=run_id, tick=tick, snapshot=record.snapshot
-                )
-                # the history after the snapshot is what a restart replays: never prune it
-                repository.prune_ticks(
-                    session, run_id=run_id, keep=self.settings.history.ticks_kept
-                )
+        repository.add_tick(
+            session,
+            run_id=run_id,
+            tick=tick,
+            selected=result.get("selected"),
+            energies=result.get("energies", {}),
+            position=result.get("position"),
+            goal_changes=result.get("goal_changes", []),
+        )
+        repository.add_tags(session, run_id=run_id, tick=tick, tags=record.tags)
+        if record.goals is not None:
+            written.goals = repository.sync_goals(session, run_id=run_id, goals=record.goals)
+        if record.behaviours is not None:
+            repository.sync_behaviours(session, run_id=run_id, behaviours=record.behaviours)
+        if record.snapshot is not None:
+            repository.save_snapshot(session, run_id=run_id, tick=tick, snapshot=record.snapshot)
+            # the history after the snapshot is what a restart replays: never prune it
+            repository.prune_ticks(session, run_id=run_id, keep=self.settings.history.ticks_kept)
         return written
 
-    def record_command(self, record: CommandRecord) -> None:
-        """Journal a goal command and write its goal's new state, in one transaction."""
-        with self.sessions.begin() as session:
-            repository.add_command(
-                session,
-                run_id=record.run_id,
-                tick=record.tick,
-                command=record.command,
-                goal=record.goal.name,
-                motivation=record.motivation,
-            )
-            repository.update_goal(session, run_id=record.run_id, goal=record.goal)
+    def record_command(self, session: Session, record: CommandRecord) -> None:
+        """Journal a goal command and write its goal's new state."""
+        repository.add_command(
+            session,
+            run_id=record.run_id,
+            tick=record.tick,
+            command=record.command,
+            goal=record.goal.name,
+            motivation=record.motivation,
+        )
+        repository.update_goal(session, run_id=record.run_id, goal=record.goal)
 
-    def record_snapshot(self, run_id: int, tick: int, snapshot: dict[str, Any]) -> None:
+    def record_snapshot(
+        self, session: Session, run_id: int, tick: int, snapshot: dict[str, Any]
+    ) -> None:
         """Write the agent's snapshot of `tick` (and empty the journal it includes)."""
-        with self.sessions.begin() as session:
-            repository.save_snapshot(session, run_id=run_id, tick=tick, snapshot=snapshot)
+        repository.save_snapshot(session, run_id=run_id, tick=tick, snapshot=snapshot)

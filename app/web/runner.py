@@ -147,7 +147,7 @@ class Runner:
         self._since_snapshot = 0
         self.snapshot_due = False
         """Take a snapshot at the next tick (a write failed: the store is behind)."""
-        self._settled: asyncio.Future[None] | None = None
+        self._settled: asyncio.Future[bool] | None = None
         """Done once the newest tick is written and published."""
         self._wake = asyncio.Event()
         self._stop = asyncio.Event()
@@ -168,7 +168,7 @@ class Runner:
 
     async def start(self) -> None:
         """Continue or start a run, then start the loop task."""
-        self.adopt(await self.recorder.submit(self.recorder.open_run))
+        self.adopt(await self.recorder.run(self.recorder.open_run))
         self._stop.clear()
         self._task = asyncio.create_task(self._loop(), name="dbn-runner")
         self._task.add_done_callback(self._loop_ended)
@@ -188,6 +188,7 @@ class Runner:
         if self._task is not None:
             # a loop that already ended (it never should) must not fail the shutdown
             await asyncio.gather(self._task, return_exceptions=True)
+        await self.settled()
         if self._agent is not None:
             try:
                 await self.checkpoint()
@@ -199,9 +200,7 @@ class Runner:
         """Write the agent's snapshot now (the journal and the history stay replayable)."""
         async with self.lock:
             snapshot = await asyncio.to_thread(self.agent.snapshot)
-            written = self.recorder.submit(
-                self.recorder.record_snapshot, self.run_id, self.agent_tick, snapshot
-            )
+            written = self.recorder.snapshot(self.run_id, self.agent_tick, snapshot)
             self._since_snapshot = 0
         await written
 
@@ -224,17 +223,22 @@ class Runner:
         self.snapshot_due = False
 
     async def _loop(self) -> None:
+        """Tick on a fixed schedule, one tick every ``1 / tick_rate`` seconds: a late tick
+        moves the schedule on (no burst to catch up), timer overshoot does not add up."""
         logger.info("runner loop started")
+        clock = asyncio.get_running_loop().time
+        due = clock()
         while not self._stop.is_set():
-            started = asyncio.get_running_loop().time()
             delay: float | None = None
             if self.running:
-                try:
-                    await self.tick_once(only_if_running=True)
-                except Exception:
-                    logger.exception("runner loop iteration failed")
-                elapsed = asyncio.get_running_loop().time() - started
-                delay = max(0.0, 1.0 / self.tick_rate - elapsed)
+                if clock() >= due:
+                    try:
+                        await self.settled()  # at most one tick being written
+                        await self.tick_once(only_if_running=True, wait=False)
+                    except Exception:
+                        logger.exception("runner loop iteration failed")
+                    due = max(due + 1.0 / self.tick_rate, clock() - 0.5 / self.tick_rate)
+                delay = max(0.0, due - clock())
             self._wake.clear()
             if self._stop.is_set():
                 break
@@ -242,6 +246,8 @@ class Runner:
                 await asyncio.wait_for(self._wake.wait(), delay)
             except TimeoutError:
                 pass
+            else:
+                due = min(due, clock() + 1.0 / self.tick_rate)  # resumed or a new rate
         logger.info("runner loop stopped")
 
     # --- ticking ------------------------------------------------------------------
@@ -250,10 +256,17 @@ class Runner:
         self.error_count += 1
         self.last_error = message
 
-    async def tick_once(self, *, only_if_running: bool = False) -> dict[str, Any] | None:
+    async def tick_once(
+        self, *, only_if_running: bool = False, wait: bool = True
+    ) -> dict[str, Any] | None:
         """One tick: the agent ticks under the lock, the tick is written after the lock is
-        released, then the hooks run. None when it failed (or, with `only_if_running`,
-        when the runner was paused or stopped meanwhile)."""
+        released, then the hooks run. Returns the tick's result, None when it failed (or,
+        with `only_if_running`, when the runner was paused or stopped meanwhile).
+
+        With `wait` False it returns once the tick is queued for writing; the write and
+        the hooks finish in the background (`settled` waits for them), so the loop's next
+        tick overlaps the previous write.
+        """
         async with self.lock:
             if only_if_running and (not self.running or self._stop.is_set()):
                 return None
@@ -265,21 +278,23 @@ class Runner:
                 self.record_error(f"{type(error).__name__}: {error}")
                 self.snapshot_due = True  # a failed tick may have changed the agent
                 return None
-            pending = self.recorder.submit(self.recorder.record_tick, record)
-            settled = self._settled = asyncio.get_running_loop().create_future()
+            finished = asyncio.ensure_future(self._finish(self.recorder.tick(record), run_id))
+            self._settled = finished
+        if not wait:
+            return record.result
+        return record.result if await asyncio.shield(finished) else None
+
+    async def _finish(self, pending: asyncio.Future[TickWritten], run_id: int) -> bool:
         try:
             written = await pending
         except Exception as error:
-            logger.exception("writing tick %d of run %d failed", record.tick, run_id)
-            self.record_error(f"writing tick {record.tick}: {type(error).__name__}: {error}")
+            logger.exception("writing a tick of run %d failed", run_id)
+            self.record_error(f"writing a tick: {type(error).__name__}: {error}")
             self.snapshot_due = True
-            return None
-        else:
-            if run_id == self.run_id:  # not a tick of a run a reset replaced meanwhile
-                self._tick_written(written)
-            return record.result
-        finally:
-            settled.set_result(None)
+            return False
+        if run_id == self.run_id:  # not a tick of a run a reset replaced meanwhile
+            self._tick_written(written)
+        return True
 
     async def settled(self) -> None:
         """Wait until the newest tick is written and published."""

@@ -12,7 +12,7 @@ pytestmark = pytest.mark.anyio
 
 
 async def test_publish_when_clients_connected_then_each_gets_numbered_events() -> None:
-    broadcaster = Broadcaster(first_id=1)
+    broadcaster = Broadcaster(first_id=1, clients_every=0)
     first, _ = broadcaster.subscribe()
     second, _ = broadcaster.subscribe()
     event = broadcaster.publish("tick", {"tick": 1})
@@ -23,7 +23,7 @@ async def test_publish_when_clients_connected_then_each_gets_numbered_events() -
 
 
 async def test_subscribe_when_connecting_then_clients_event_with_count() -> None:
-    broadcaster = Broadcaster(first_id=1)
+    broadcaster = Broadcaster(first_id=1, clients_every=0)
     client, backlog = broadcaster.subscribe()
     event = await client.next_event()
     assert backlog is None
@@ -49,7 +49,7 @@ async def test_backlog_when_id_too_old_or_unknown_then_none(last_id: int | None)
 
 
 async def test_publish_when_client_queue_full_then_client_dropped_and_count_published() -> None:
-    broadcaster = Broadcaster(queue_size=3, first_id=1)
+    broadcaster = Broadcaster(queue_size=3, first_id=1, clients_every=0)
     slow, _ = broadcaster.subscribe()
     fast, _ = broadcaster.subscribe()
 
@@ -69,7 +69,7 @@ async def test_publish_when_client_queue_full_then_client_dropped_and_count_publ
 
 
 async def test_unsubscribe_when_client_leaves_then_count_drops_and_idempotent() -> None:
-    broadcaster = Broadcaster(first_id=1)
+    broadcaster = Broadcaster(first_id=1, clients_every=0)
     stay, _ = broadcaster.subscribe()
     leave, _ = broadcaster.subscribe()
     broadcaster.unsubscribe(leave)
@@ -79,7 +79,7 @@ async def test_unsubscribe_when_client_leaves_then_count_drops_and_idempotent() 
 
 
 async def test_close_when_clients_waiting_then_their_streams_end() -> None:
-    broadcaster = Broadcaster(first_id=1)
+    broadcaster = Broadcaster(first_id=1, clients_every=0)
     client, _ = broadcaster.subscribe()
     client.queue.get_nowait()
     broadcaster.close()

@@ -1,0 +1,341 @@
+"""The service under load: persisted vs bare tick, tick rate with SSE and PATCH clients.
+
+Run from the project root (about a minute, 127.0.0.1 only):
+
+    .venv/bin/python -m benchmarks.bench_service [--repeats 3] [--window 4] [--json]
+
+1. **Persisted vs bare tick** (in this process, ``dbn-cake`` seed 0, ticks 1 to
+   ``--ticks``): the bare agent (`Agent.tick`) against the runner's whole tick
+   (`Runner.tick_once`: the tick in a worker thread under the lock, the records taken
+   from the agent, the transaction written by the recorder, the events published) on a
+   fresh SQLite file. Repeats are interleaved (bare, persisted, bare, …); the medians
+   of their mean tick times and their ratio are printed.
+2. **Tick rate under load**: one ``dbn serve`` subprocess at ``DBN_TICK_RATE=20`` on a
+   fresh SQLite file, and in this process (asyncio) the clients of each case:
+   ``idle`` (none), ``sse100`` (100 event streams connected before the window),
+   ``sse200-burst`` (200 event streams opened together at the start of the window) and
+   ``patch30`` (30 clients each PATCHing a goal's motivation in a closed loop, every
+   latency recorded). A case's tick rate is the tick counter's growth over the window
+   (``GET /api/runner`` before and after); cases are interleaved over the repeats and
+   the median rate per case is printed, with PATCH p50/p99 over every PATCH of every
+   repeat. Event streams are raw sockets that read and count ``event: tick`` frames (so
+   the clients cost little CPU next to the server).
+
+Targets (issue 8): every case at least 90 % of 20 ticks/s, PATCH p99 at most 250 ms
+with 30 clients, the persisted tick at most 1.5 times the bare one.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import os
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import httpx
+
+TARGET_RATE = 20.0
+SCENARIO = "dbn-cake"
+URL = re.compile(r"GUI at (http://127\.0\.0\.1:(\d+)/)")
+
+
+# --- 1. persisted vs bare tick -----------------------------------------------------------
+
+
+def bare_ticks(ticks: int) -> float:
+    """Mean seconds per `Agent.tick` over ticks 1..`ticks` of a fresh agent."""
+    from app.agent.agent import Agent
+    from app.scenarios.loader import load_scenario
+
+    agent = Agent.from_scenario(load_scenario(SCENARIO), seed=0)
+    started = time.perf_counter()
+    for _ in range(ticks):
+        agent.tick()
+    return (time.perf_counter() - started) / ticks
+
+
+async def persisted_ticks(ticks: int, folder: Path, index: int) -> float:
+    """Mean seconds per `Runner.tick_once` over ticks 1..`ticks` on a fresh SQLite file."""
+    from app.settings import Settings
+    from app.store.db import make_engine, make_sessionmaker
+    from app.store.migrate import upgrade
+    from app.web.broadcaster import Broadcaster
+    from app.web.runner import Runner
+
+    url = f"sqlite:///{folder / f'persisted-{index}.db'}"
+    engine = make_engine(url)
+    try:
+        upgrade(engine)
+        settings = Settings(database_url=url, scenario=SCENARIO, seed=0, start_running=False)
+        runner = Runner(
+            settings=settings, sessions=make_sessionmaker(engine), broadcaster=Broadcaster()
+        )
+        await runner.start()
+        try:
+            started = time.perf_counter()
+            for _ in range(ticks):
+                if await runner.tick_once() is None:
+                    raise RuntimeError("a tick failed")
+            elapsed = time.perf_counter() - started
+        finally:
+            await runner.stop()
+    finally:
+        engine.dispose()
+    return elapsed / ticks
+
+
+def tick_costs(ticks: int, repeats: int, folder: Path) -> dict[str, Any]:
+    bare: list[float] = []
+    persisted: list[float] = []
+    for index in range(repeats):
+        bare.append(bare_ticks(ticks))
+        persisted.append(asyncio.run(persisted_ticks(ticks, folder, index)))
+    bare_ms = statistics.median(bare) * 1e3
+    persisted_ms = statistics.median(persisted) * 1e3
+    return {
+        "ticks": ticks,
+        "repeats": repeats,
+        "bare_ms": round(bare_ms, 3),
+        "persisted_ms": round(persisted_ms, 3),
+        "ratio": round(persisted_ms / bare_ms, 3),
+    }
+
+
+# --- 2. tick rate under load -------------------------------------------------------------
+
+
+class Service:
+    """``dbn serve`` on a fresh file in `folder`, output to files there, always killed."""
+
+    def __init__(self, folder: Path) -> None:
+        self.out = folder / "serve.out"
+        env = {
+            **os.environ,
+            "DBN_TICK_RATE": str(TARGET_RATE),
+            "DBN_SCENARIO": SCENARIO,
+            "DBN_HISTORY__CLIENT_QUEUE": "1024",
+        }
+        with self.out.open("w") as out:
+            self.process = subprocess.Popen(
+                [
+                    sys.executable,
+                    "-m",
+                    "app.cli",
+                    "serve",
+                    "--port",
+                    "0",
+                    "--db",
+                    str(folder / "service.db"),
+                ],
+                env=env,
+                stdout=out,
+                stderr=subprocess.STDOUT,
+            )
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline:
+            match = URL.search(self.out.read_text())
+            if match:
+                self.base, self.port = match.group(1).rstrip("/"), int(match.group(2))
+                return
+            if self.process.poll() is not None:
+                break
+            time.sleep(0.05)
+        self.stop()
+        raise RuntimeError(f"dbn serve did not start:\n{self.out.read_text()[-2000:]}")
+
+    def stop(self) -> None:
+        if self.process.poll() is None:
+            self.process.terminate()
+            try:
+                self.process.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait(timeout=10)
+
+
+class SSEClient:
+    """A raw-socket event stream that counts the ``tick`` events it receives."""
+
+    def __init__(self) -> None:
+        self.ticks = 0
+        self.snapshot = asyncio.Event()
+        self._writer: asyncio.StreamWriter | None = None
+
+    async def run(self, port: int) -> None:
+        reader, writer = await asyncio.open_connection("127.0.0.1", port)
+        self._writer = writer
+        writer.write(
+            f"GET /api/events HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\n"
+            "Accept: text/event-stream\r\n\r\n".encode()
+        )
+        tail = b""
+        while True:
+            chunk = await reader.read(65_536)
+            if not chunk:
+                return
+            data = tail + chunk
+            if b"event: snapshot" in data:
+                self.snapshot.set()
+            self.ticks += data.count(b"event: tick")
+            tail = data[-32:]
+
+    def close(self) -> None:
+        if self._writer is not None:
+            self._writer.close()
+
+
+async def tick_of(client: httpx.AsyncClient) -> int:
+    return int((await client.get("/api/runner")).json()["tick"])
+
+
+async def measure(client: httpx.AsyncClient, window: float) -> float:
+    """Ticks per second over `window` seconds."""
+    first, started = await tick_of(client), time.perf_counter()
+    await asyncio.sleep(window)
+    last, ended = await tick_of(client), time.perf_counter()
+    return (last - first) / (ended - started)
+
+
+async def with_streams(
+    client: httpx.AsyncClient, port: int, window: float, count: int, burst: bool
+) -> dict[str, Any]:
+    streams = [SSEClient() for _ in range(count)]
+    tasks = [asyncio.create_task(s.run(port)) for s in streams]
+    try:
+        if burst:  # the window starts as they all connect
+            rate = await measure(client, window)
+            connected = sum(s.snapshot.is_set() for s in streams)
+        else:
+            await asyncio.wait_for(asyncio.gather(*(s.snapshot.wait() for s in streams)), 30)
+            connected = count
+            before = [s.ticks for s in streams]
+            rate = await measure(client, window)
+        received = min(s.ticks for s in streams)
+        if not burst:
+            received = min(s.ticks - b for s, b in zip(streams, before, strict=True))
+        return {"rate": rate, "connected": connected, "min_ticks_received": received}
+    finally:
+        for stream in streams:
+            stream.close()
+        for task in tasks:
+            task.cancel()
+        await asyncio.gather(*tasks, return_exceptions=True)
+
+
+async def with_patches(
+    client: httpx.AsyncClient, base: str, window: float, count: int, latencies: list[float]
+) -> dict[str, Any]:
+    goals = (await client.get("/api/goals")).json()
+    goal_id = goals[0]["id"]
+    stop = asyncio.Event()
+    statuses: dict[int, int] = {}
+
+    async def patcher(index: int) -> None:
+        async with httpx.AsyncClient(base_url=base, timeout=30) as own:
+            value = 0
+            while not stop.is_set():
+                value += 1
+                motivation = 0.5 + ((index * 7 + value) % 50) / 100
+                started = time.perf_counter()
+                response = await own.patch(f"/api/goals/{goal_id}", json={"motivation": motivation})
+                latencies.append(time.perf_counter() - started)
+                statuses[response.status_code] = statuses.get(response.status_code, 0) + 1
+
+    tasks = [asyncio.create_task(patcher(i)) for i in range(count)]
+    try:
+        await asyncio.sleep(0.5)  # every client in its loop
+        rate = await measure(client, window)
+    finally:
+        stop.set()
+        await asyncio.gather(*tasks, return_exceptions=True)
+    return {"rate": rate, "statuses": statuses}
+
+
+async def load_cases(base: str, port: int, window: float, repeats: int) -> dict[str, Any]:
+    latencies: list[float] = []
+    cases: dict[str, Callable[[httpx.AsyncClient], Any]] = {
+        "idle": lambda c: measure(c, window),
+        "sse100": lambda c: with_streams(c, port, window, 100, burst=False),
+        "sse200-burst": lambda c: with_streams(c, port, window, 200, burst=True),
+        "patch30": lambda c: with_patches(c, base, window, 30, latencies),
+    }
+    rates: dict[str, list[float]] = {name: [] for name in cases}
+    details: dict[str, list[Any]] = {name: [] for name in cases}
+    async with httpx.AsyncClient(base_url=base, timeout=30) as client:
+        deadline = time.monotonic() + 30
+        while await tick_of(client) < 5:  # the service is up and ticking
+            if time.monotonic() > deadline:
+                raise RuntimeError("the service does not tick")
+            await asyncio.sleep(0.1)
+        for _ in range(repeats):
+            for name, case in cases.items():
+                outcome = await case(client)
+                rate = outcome if isinstance(outcome, float) else outcome.pop("rate")
+                rates[name].append(rate)
+                if not isinstance(outcome, float):
+                    details[name].append(outcome)
+                await asyncio.sleep(0.5)  # let the streams close
+    ordered = sorted(latencies)
+
+    def percentile(p: float) -> float:
+        return ordered[min(len(ordered) - 1, int(p * len(ordered)))] * 1e3 if ordered else 0.0
+
+    return {
+        "target_rate": TARGET_RATE,
+        "window_s": window,
+        "repeats": repeats,
+        "rates": {name: round(statistics.median(values), 2) for name, values in rates.items()},
+        "all_rates": {name: [round(v, 2) for v in values] for name, values in rates.items()},
+        "details": details,
+        "patches": len(ordered),
+        "patch_p50_ms": round(percentile(0.50), 1),
+        "patch_p99_ms": round(percentile(0.99), 1),
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--ticks", type=int, default=150, help="ticks per tick-cost repeat")
+    parser.add_argument("--repeats", type=int, default=3, help="interleaved repeats")
+    parser.add_argument("--window", type=float, default=4.0, help="seconds per load case")
+    parser.add_argument("--json", action="store_true", help="print one JSON document")
+    args = parser.parse_args(argv)
+    started = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="dbn-bench-") as tmp:
+        folder = Path(tmp)
+        costs = tick_costs(args.ticks, args.repeats, folder)
+        service = Service(folder)
+        try:
+            load = asyncio.run(load_cases(service.base, service.port, args.window, args.repeats))
+        finally:
+            service.stop()
+    report = {"tick": costs, "load": load, "seconds": round(time.perf_counter() - started, 1)}
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return 0
+    print(f"tick, {SCENARIO} seed 0, ticks 1-{costs['ticks']}, median of {costs['repeats']}:")
+    print(f"  bare agent tick      {costs['bare_ms']:8.2f} ms")
+    print(f"  persisted tick       {costs['persisted_ms']:8.2f} ms   ratio {costs['ratio']:.2f}")
+    print(f"tick rate (target {TARGET_RATE:g}/s), median of {load['repeats']} x {args.window:g} s:")
+    for name, rate in load["rates"].items():
+        share = rate / TARGET_RATE * 100
+        print(f"  {name:14} {rate:6.2f} ticks/s  ({share:5.1f} %)  all: {load['all_rates'][name]}")
+    print(
+        f"PATCH with 30 clients: {load['patches']} requests, "
+        f"p50 {load['patch_p50_ms']} ms, p99 {load['patch_p99_ms']} ms"
+    )
+    print(f"({report['seconds']} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
