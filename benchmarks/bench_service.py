@@ -5,11 +5,12 @@ Run from the project root (about a minute, 127.0.0.1 only):
     .venv/bin/python -m benchmarks.bench_service [--repeats 3] [--window 4] [--json]
 
 1. **Persisted vs bare tick** (in this process, ``dbn-cake`` seed 0, ticks 1 to
-   ``--ticks``): the bare agent (`Agent.tick`) against the runner's whole tick
-   (`Runner.tick_once`: the tick in a worker thread under the lock, the records taken
-   from the agent, the transaction written by the recorder, the events published) on a
-   fresh SQLite file. Repeats are interleaved (bare, persisted, bare, …); the medians
-   of their mean tick times and their ratio are printed.
+   ``--ticks``): the bare agent (`Agent.tick` in a loop) against the runner's loop
+   running as fast as it can (tick rate 1 000) on a fresh SQLite file: each tick in a
+   worker thread under the lock, its records taken from the agent, written by the
+   recorder's thread while the next tick runs, its events published. Repeats are
+   interleaved (bare, persisted, bare, …); the medians of the mean tick times and their
+   ratio are printed.
 2. **Tick rate under load**: one ``dbn serve`` subprocess at ``DBN_TICK_RATE=20`` on a
    fresh SQLite file, and in this process (asyncio) the clients of each case:
    ``idle`` (none), ``sse100`` (100 event streams connected before the window),
@@ -64,33 +65,42 @@ def bare_ticks(ticks: int) -> float:
 
 
 async def persisted_ticks(ticks: int, folder: Path, index: int) -> float:
-    """Mean seconds per `Runner.tick_once` over ticks 1..`ticks` on a fresh SQLite file."""
+    """Mean seconds per tick of the runner's loop, as fast as it goes (tick rate 1 000),
+    from its first tick to tick `ticks`, on a fresh SQLite file."""
     from app.settings import Settings
     from app.store.db import make_engine, make_sessionmaker
     from app.store.migrate import upgrade
     from app.web.broadcaster import Broadcaster
-    from app.web.runner import Runner
+    from app.web.runner import MAX_TICK_RATE, Runner
 
     url = f"sqlite:///{folder / f'persisted-{index}.db'}"
     engine = make_engine(url)
     try:
         upgrade(engine)
-        settings = Settings(database_url=url, scenario=SCENARIO, seed=0, start_running=False)
+        settings = Settings(database_url=url, scenario=SCENARIO, seed=0, tick_rate=MAX_TICK_RATE)
         runner = Runner(
             settings=settings, sessions=make_sessionmaker(engine), broadcaster=Broadcaster()
         )
+        done = asyncio.Event()
+        times: dict[int, float] = {}
+
+        def written(outcome: Any) -> None:
+            times[outcome.record.tick] = time.perf_counter()
+            if outcome.record.tick >= ticks:
+                runner.running = False
+                done.set()
+
+        runner.hooks.append(written)
         await runner.start()
         try:
-            started = time.perf_counter()
-            for _ in range(ticks):
-                if await runner.tick_once() is None:
-                    raise RuntimeError("a tick failed")
-            elapsed = time.perf_counter() - started
+            await asyncio.wait_for(done.wait(), 120)
         finally:
             await runner.stop()
+        if runner.error_count:
+            raise RuntimeError(f"ticks failed: {runner.last_error}")
     finally:
         engine.dispose()
-    return elapsed / ticks
+    return (times[ticks] - times[1]) / (ticks - 1)
 
 
 def tick_costs(ticks: int, repeats: int, folder: Path) -> dict[str, Any]:

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import asyncio
 import logging
+from collections import deque
 from collections.abc import Callable
 from datetime import UTC, datetime
 from typing import Any, Protocol
@@ -48,6 +49,11 @@ from app.web.recorder import Adopted, Recorder, TickRecord, TickWritten
 logger = logging.getLogger(__name__)
 
 MAX_TICK_RATE = 1_000.0
+
+MAX_TICKS_WRITING = 2
+"""Ticks the loop runs ahead of the store: while the recorder writes them, the next ticks
+are computed (their records are then committed together); events are published only
+for written ticks."""
 
 
 class TickResultLike(Protocol):
@@ -98,6 +104,42 @@ class DefaultAgentFactory:
         return agent
 
 
+class AgentLock:
+    """Mutual exclusion on the agent for ticks, commands and views, on one event loop.
+
+    As `asyncio.Lock`, except that a release wakes every waiter at once: a command holds
+    the lock only between two awaits, so the commands that queued during a tick all run
+    in the next loop iteration, instead of one per iteration (30 PATCHing clients behind
+    one tick would otherwise hold the next tick back by 30 iterations).
+    """
+
+    def __init__(self) -> None:
+        self._locked = False
+        self._free = asyncio.Event()
+        self._free.set()
+
+    def locked(self) -> bool:
+        return self._locked
+
+    async def acquire(self) -> None:
+        while self._locked:
+            await self._free.wait()
+        self._locked = True
+        self._free.clear()
+
+    def release(self) -> None:
+        if not self._locked:
+            raise RuntimeError("release of an unlocked AgentLock")
+        self._locked = False
+        self._free.set()
+
+    async def __aenter__(self) -> None:
+        await self.acquire()
+
+    async def __aexit__(self, *_exc: object) -> None:
+        self.release()
+
+
 TickHook = Callable[[TickWritten], None]
 """Called after each tick is written (on the event loop, in tick order)."""
 
@@ -128,7 +170,7 @@ class Runner:
         self.publisher = Publisher(self, broadcaster)
         self.hooks: list[TickHook] = [self.publisher.tick_written]
         self.clock = clock
-        self.lock = asyncio.Lock()
+        self.lock = AgentLock()
         self.running = settings.start_running
         self.tick_rate = settings.tick_rate
         self.error_count = 0
@@ -147,8 +189,8 @@ class Runner:
         self._since_snapshot = 0
         self.snapshot_due = False
         """Take a snapshot at the next tick (a write failed: the store is behind)."""
-        self._settled: asyncio.Future[bool] | None = None
-        """Done once the newest tick is written and published."""
+        self._writing: deque[asyncio.Future[bool]] = deque()
+        """The ticks being written, oldest first (each done once written and published)."""
         self._wake = asyncio.Event()
         self._stop = asyncio.Event()
         self._task: asyncio.Task[None] | None = None
@@ -233,7 +275,7 @@ class Runner:
             if self.running:
                 if clock() >= due:
                     try:
-                        await self.settled()  # at most one tick being written
+                        await self._room_to_write()
                         await self.tick_once(only_if_running=True, wait=False)
                     except Exception:
                         logger.exception("runner loop iteration failed")
@@ -265,7 +307,7 @@ class Runner:
 
         With `wait` False it returns once the tick is queued for writing; the write and
         the hooks finish in the background (`settled` waits for them), so the loop's next
-        tick overlaps the previous write.
+        ticks overlap the write (up to `MAX_TICKS_WRITING`).
         """
         async with self.lock:
             if only_if_running and (not self.running or self._stop.is_set()):
@@ -279,7 +321,7 @@ class Runner:
                 self.snapshot_due = True  # a failed tick may have changed the agent
                 return None
             finished = asyncio.ensure_future(self._finish(self.recorder.tick(record), run_id))
-            self._settled = finished
+            self._writing.append(finished)
         if not wait:
             return record.result
         return record.result if await asyncio.shield(finished) else None
@@ -296,10 +338,19 @@ class Runner:
             self._tick_written(written)
         return True
 
+    async def _room_to_write(self) -> None:
+        """Wait until fewer than `MAX_TICKS_WRITING` ticks are being written."""
+        while True:
+            while self._writing and self._writing[0].done():
+                self._writing.popleft()
+            if len(self._writing) < MAX_TICKS_WRITING:
+                return
+            await asyncio.wait([self._writing[0]])
+
     async def settled(self) -> None:
         """Wait until the newest tick is written and published."""
-        if self._settled is not None and not self._settled.done():
-            await asyncio.shield(self._settled)
+        if self._writing and not self._writing[-1].done():
+            await asyncio.wait([self._writing[-1]])  # written in order: the newest is last
 
     def _advance(self) -> TickRecord:
         """Tick the agent and take what the store needs (worker thread, lock held)."""
