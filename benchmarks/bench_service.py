@@ -6,11 +6,12 @@ Run from the project root (about a minute, 127.0.0.1 only):
 
 1. **Persisted vs bare tick** (in this process, ``dbn-cake`` seed 0, ticks 1 to
    ``--ticks``): the bare agent (`Agent.tick` in a loop) against the runner's loop
-   running as fast as it can (tick rate 1 000) on a fresh SQLite file: each tick in a
-   worker thread under the lock, its records taken from the agent, written by the
-   recorder's thread while the next tick runs, its events published. Repeats are
-   interleaved (bare, persisted, bare, …); the medians of the mean tick times and their
-   ratio are printed.
+   running as fast as it can (tick rate 1 000) on a fresh SQLite file: each tick under
+   the lock, its records taken from the agent, written by the
+   recorder (group commit on the event loop), its events published. Wall time and the
+   process's CPU time per tick are both shown (on a shared, loaded machine the CPU time
+   is the steadier measure of what persistence costs). Repeats are interleaved (bare,
+   persisted, bare, …); the medians of the mean tick times and their ratios are printed.
 2. **Tick rate under load**: one ``dbn serve`` subprocess at ``DBN_TICK_RATE=20`` on a
    fresh SQLite file, and in this process (asyncio) the clients of each case:
    ``idle`` (none), ``sse100`` (100 event streams connected before the window),
@@ -19,8 +20,9 @@ Run from the project root (about a minute, 127.0.0.1 only):
    latency recorded). A case's tick rate is the tick counter's growth over the window
    (``GET /api/runner`` before and after); cases are interleaved over the repeats and
    the median rate per case is printed, with PATCH p50/p99 over every PATCH of every
-   repeat. Event streams are raw sockets that read and count ``event: tick`` frames (so
-   the clients cost little CPU next to the server).
+   repeat. Event streams and PATCH clients are raw keep-alive sockets (event streams
+   read and count ``event: tick`` frames), so the clients cost little CPU next to the
+   server on the same machine.
 
 Targets (issue 8): every case at least 90 % of 20 ticks/s, PATCH p99 at most 250 ms
 with 30 clients, the persisted tick at most 1.5 times the bare one.
@@ -52,21 +54,25 @@ URL = re.compile(r"GUI at (http://127\.0\.0\.1:(\d+)/)")
 # --- 1. persisted vs bare tick -----------------------------------------------------------
 
 
-def bare_ticks(ticks: int) -> float:
-    """Mean seconds per `Agent.tick` over ticks 1..`ticks` of a fresh agent."""
+def bare_ticks(ticks: int) -> tuple[float, float]:
+    """Mean wall and CPU seconds per `Agent.tick` over ticks 2..`ticks` of a fresh agent."""
     from app.agent.agent import Agent
     from app.scenarios.loader import load_scenario
 
     agent = Agent.from_scenario(load_scenario(SCENARIO), seed=0)
-    started = time.perf_counter()
-    for _ in range(ticks):
+    agent.tick()
+    started, cpu = time.perf_counter(), time.process_time()
+    for _ in range(ticks - 1):
         agent.tick()
-    return (time.perf_counter() - started) / ticks
+    return (
+        (time.perf_counter() - started) / (ticks - 1),
+        (time.process_time() - cpu) / (ticks - 1),
+    )
 
 
-async def persisted_ticks(ticks: int, folder: Path, index: int) -> float:
-    """Mean seconds per tick of the runner's loop, as fast as it goes (tick rate 1 000),
-    from its first tick to tick `ticks`, on a fresh SQLite file."""
+async def persisted_ticks(ticks: int, folder: Path, index: int) -> tuple[float, float]:
+    """Mean wall and CPU seconds per tick of the runner's loop, as fast as it goes (tick
+    rate 1 000), from its first written tick to tick `ticks`, on a fresh SQLite file."""
     from app.settings import Settings
     from app.store.db import make_engine, make_sessionmaker
     from app.store.migrate import upgrade
@@ -82,10 +88,10 @@ async def persisted_ticks(ticks: int, folder: Path, index: int) -> float:
             settings=settings, sessions=make_sessionmaker(engine), broadcaster=Broadcaster()
         )
         done = asyncio.Event()
-        times: dict[int, float] = {}
+        times: dict[int, tuple[float, float]] = {}
 
         def written(outcome: Any) -> None:
-            times[outcome.record.tick] = time.perf_counter()
+            times[outcome.record.tick] = (time.perf_counter(), time.process_time())
             if outcome.record.tick >= ticks:
                 runner.running = False
                 done.set()
@@ -100,24 +106,26 @@ async def persisted_ticks(ticks: int, folder: Path, index: int) -> float:
             raise RuntimeError(f"ticks failed: {runner.last_error}")
     finally:
         engine.dispose()
-    return (times[ticks] - times[1]) / (ticks - 1)
+    (wall_1, cpu_1), (wall_n, cpu_n) = times[1], times[ticks]
+    return (wall_n - wall_1) / (ticks - 1), (cpu_n - cpu_1) / (ticks - 1)
 
 
 def tick_costs(ticks: int, repeats: int, folder: Path) -> dict[str, Any]:
-    bare: list[float] = []
-    persisted: list[float] = []
+    bare: list[tuple[float, float]] = []
+    persisted: list[tuple[float, float]] = []
     for index in range(repeats):
         bare.append(bare_ticks(ticks))
         persisted.append(asyncio.run(persisted_ticks(ticks, folder, index)))
-    bare_ms = statistics.median(bare) * 1e3
-    persisted_ms = statistics.median(persisted) * 1e3
-    return {
-        "ticks": ticks,
-        "repeats": repeats,
-        "bare_ms": round(bare_ms, 3),
-        "persisted_ms": round(persisted_ms, 3),
-        "ratio": round(persisted_ms / bare_ms, 3),
-    }
+
+    def median_ms(values: list[tuple[float, float]], part: int) -> float:
+        return statistics.median(v[part] for v in values) * 1e3
+
+    out: dict[str, Any] = {"ticks": ticks, "repeats": repeats}
+    for part, name in ((0, "wall"), (1, "cpu")):
+        out[f"bare_{name}_ms"] = round(median_ms(bare, part), 3)
+        out[f"persisted_{name}_ms"] = round(median_ms(persisted, part), 3)
+        out[f"ratio_{name}"] = round(median_ms(persisted, part) / median_ms(bare, part), 3)
+    return out
 
 
 # --- 2. tick rate under load -------------------------------------------------------------
@@ -241,24 +249,45 @@ async def with_streams(
         await asyncio.gather(*tasks, return_exceptions=True)
 
 
+async def raw_patch(
+    reader: asyncio.StreamReader, writer: asyncio.StreamWriter, port: int, path: str, body: bytes
+) -> int:
+    """One PATCH on a kept-alive connection; returns the status code."""
+    writer.write(
+        f"PATCH {path} HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\n"
+        f"Content-Type: application/json\r\nContent-Length: {len(body)}\r\n\r\n".encode()
+        + body
+    )
+    head = await reader.readuntil(b"\r\n\r\n")
+    length = 0
+    for line in head.split(b"\r\n"):
+        if line.lower().startswith(b"content-length:"):
+            length = int(line.split(b":", 1)[1])
+    await reader.readexactly(length)
+    return int(head.split(b" ", 2)[1])
+
+
 async def with_patches(
-    client: httpx.AsyncClient, base: str, window: float, count: int, latencies: list[float]
+    client: httpx.AsyncClient, port: int, window: float, count: int, latencies: list[float]
 ) -> dict[str, Any]:
     goals = (await client.get("/api/goals")).json()
-    goal_id = goals[0]["id"]
+    path = f"/api/goals/{goals[0]['id']}"
     stop = asyncio.Event()
     statuses: dict[int, int] = {}
 
     async def patcher(index: int) -> None:
-        async with httpx.AsyncClient(base_url=base, timeout=30) as own:
+        reader, writer = await asyncio.open_connection("127.0.0.1", port)
+        try:
             value = 0
             while not stop.is_set():
                 value += 1
-                motivation = 0.5 + ((index * 7 + value) % 50) / 100
+                body = json.dumps({"motivation": 0.5 + ((index * 7 + value) % 50) / 100})
                 started = time.perf_counter()
-                response = await own.patch(f"/api/goals/{goal_id}", json={"motivation": motivation})
+                status = await raw_patch(reader, writer, port, path, body.encode())
                 latencies.append(time.perf_counter() - started)
-                statuses[response.status_code] = statuses.get(response.status_code, 0) + 1
+                statuses[status] = statuses.get(status, 0) + 1
+        finally:
+            writer.close()
 
     tasks = [asyncio.create_task(patcher(i)) for i in range(count)]
     try:
@@ -276,7 +305,7 @@ async def load_cases(base: str, port: int, window: float, repeats: int) -> dict[
         "idle": lambda c: measure(c, window),
         "sse100": lambda c: with_streams(c, port, window, 100, burst=False),
         "sse200-burst": lambda c: with_streams(c, port, window, 200, burst=True),
-        "patch30": lambda c: with_patches(c, base, window, 30, latencies),
+        "patch30": lambda c: with_patches(c, port, window, 30, latencies),
     }
     rates: dict[str, list[float]] = {name: [] for name in cases}
     details: dict[str, list[Any]] = {name: [] for name in cases}
@@ -333,8 +362,11 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(report, indent=2))
         return 0
     print(f"tick, {SCENARIO} seed 0, ticks 1-{costs['ticks']}, median of {costs['repeats']}:")
-    print(f"  bare agent tick      {costs['bare_ms']:8.2f} ms")
-    print(f"  persisted tick       {costs['persisted_ms']:8.2f} ms   ratio {costs['ratio']:.2f}")
+    for name in ("wall", "cpu"):
+        print(
+            f"  {name:4}  bare agent tick {costs[f'bare_{name}_ms']:7.2f} ms   persisted tick "
+            f"{costs[f'persisted_{name}_ms']:7.2f} ms   ratio {costs[f'ratio_{name}']:.2f}"
+        )
     print(f"tick rate (target {TARGET_RATE:g}/s), median of {load['repeats']} x {args.window:g} s:")
     for name, rate in load["rates"].items():
         share = rate / TARGET_RATE * 100

@@ -70,6 +70,7 @@ class Publisher:
         """Moves with every event that changes what a snapshot shows."""
         self._views: Views | None = None
         self._building: asyncio.Future[Views] | None = None
+        self._building_version = -1
 
     def _publish(self, name: str, data: dict[str, Any]) -> None:
         self.broadcaster.publish(name, data)
@@ -111,8 +112,10 @@ class Publisher:
         if cached is not None and cached.version == self.version:
             return cached
         building = self._building
-        if building is None:
+        if building is None or self._building_version != self.version:
+            # a build started before the last change may have taken the views before it
             building = self._building = asyncio.ensure_future(self._build())
+            self._building_version = self.version
             building.add_done_callback(self._built)
         return await asyncio.shield(building)
 

@@ -1,5 +1,5 @@
-"""The recorder: everything the runner writes to the store, one transaction each, in one
-writer thread, in the order the agent changed.
+"""The recorder: everything the runner writes to the store, in the order the agent
+changed, each record atomic, committed in groups.
 
 What is written:
 
@@ -18,14 +18,16 @@ takes a fresh snapshot. So a run killed at any moment continues from its last wr
 tick with every learned goal, behaviour and accepted command, while a tick writes one
 small history row instead of the whole snapshot (25 KB on ``dbn-cake``).
 
-The writer is one thread with a queue: `tick`, `command` and `snapshot` queue their
-record at once and return a future, so records queued under the runner's lock are
-written in the order the agent changed, while the lock is released before the write
-(commands and views need not wait for the disk). The thread commits what is queued
-together (group commit: 30 clients PATCHing cost one commit, not 30); each record's
-future resolves only after the commit that holds it, so nothing is acknowledged or
+The writer runs on the event loop: `tick`, `command` and `snapshot` queue their record
+and return a future, and one callback per loop iteration writes everything queued since
+the last one, in order, in one transaction (group commit: 30 clients PATCHing cost one
+commit per iteration, not 30). Records queued under the runner's lock are therefore
+written in the order the agent changed, while the lock is released before the write, and
+each future resolves only after the commit that holds it, so nothing is acknowledged or
 published before it is in the store. When a group fails its records are written again
-one transaction each, so only the failing one reports the error.
+one transaction each, so only the failing one reports the error. (A writer thread was
+measured too: under a loaded machine every hand-over of the GIL between it and the loop
+cost more than the SQLite work itself.)
 """
 
 from __future__ import annotations
@@ -33,8 +35,6 @@ from __future__ import annotations
 import asyncio
 import dataclasses
 import logging
-import queue
-import threading
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any, TypeVar
 
@@ -124,8 +124,8 @@ MAX_GROUP = 256
 
 @dataclasses.dataclass(eq=False)
 class _Job:
-    """Work for the writer thread: `write(session)` in a group transaction, or `run()`
-    alone (opening runs), and the future to resolve on the caller's loop."""
+    """Work for the writer: `write(session)` in a group transaction, or `run()` alone
+    (opening runs), and the future to resolve."""
 
     loop: asyncio.AbstractEventLoop
     future: asyncio.Future[Any]
@@ -133,18 +133,12 @@ class _Job:
     run: Callable[[], Any] | None = None
 
     def resolve(self, result: Any = None, error: BaseException | None = None) -> None:
-        def settle() -> None:
-            if self.future.done():
-                return
-            if error is not None:
-                self.future.set_exception(error)
-            else:
-                self.future.set_result(result)
-
-        try:
-            self.loop.call_soon_threadsafe(settle)
-        except RuntimeError:  # the loop is closed: nobody waits any more
-            pass
+        if self.future.done():  # cancelled: nobody waits any more
+            return
+        if error is not None:
+            self.future.set_exception(error)
+        else:
+            self.future.set_result(result)
 
 
 class Recorder:
@@ -165,22 +159,22 @@ class Recorder:
         self.apply_command = apply_command
         self.on_error = on_error
         self.commits = 0
-        """Transactions committed by the writer thread (a group counts once)."""
-        self._queue: queue.SimpleQueue[_Job | None] = queue.SimpleQueue()
-        self._thread = threading.Thread(target=self._work, name="dbn-recorder", daemon=True)
-        self._thread.start()
+        """Transactions committed (a group counts once)."""
+        self._pending: list[_Job] = []
+        self._flush_handle: asyncio.Handle | None = None
 
-    # --- the writer thread ----------------------------------------------------------
+    # --- the writer -------------------------------------------------------------------
 
     def _submit(self, job: dict[str, Any]) -> asyncio.Future[Any]:
         loop = asyncio.get_running_loop()
         future: asyncio.Future[Any] = loop.create_future()
-        self._queue.put(_Job(loop, future, **job))
+        self._pending.append(_Job(loop, future, **job))
+        if self._flush_handle is None:
+            self._flush_handle = loop.call_soon(self._flush)
         return future
 
     def run(self, work: Callable[[], T]) -> asyncio.Future[T]:
-        """Run `work()` on the writer thread, in order with the records (it opens its own
-        transactions)."""
+        """Run `work()` in order with the records (it opens its own transactions)."""
         return self._submit({"run": work})
 
     def write(self, work: Callable[[Session], T]) -> asyncio.Future[T]:
@@ -200,36 +194,23 @@ class Recorder:
         return self.write(lambda session: self.record_snapshot(session, run_id, tick, snapshot))
 
     def close(self) -> None:
-        """Finish the queued writes and stop the writer thread."""
-        if self._thread.is_alive():
-            self._queue.put(None)
-            self._thread.join()
+        """Write what is still queued."""
+        self._flush()
 
-    def _work(self) -> None:
-        stopping = False
-        while not stopping:
-            first = self._queue.get()
-            if first is None:
-                return
-            jobs = [first]
-            while len(jobs) < MAX_GROUP:
-                try:
-                    more = self._queue.get_nowait()
-                except queue.Empty:
-                    break
-                if more is None:
-                    stopping = True
-                    break
-                jobs.append(more)
-            group: list[_Job] = []
-            for job in jobs:
-                if job.write is not None:
-                    group.append(job)
-                    continue
-                self._commit(group)
-                group = []
-                self._run_alone(job)
+    def _flush(self) -> None:
+        """Write everything queued since the last flush, in order: consecutive records in
+        one transaction, `run` work alone."""
+        self._flush_handle = None
+        jobs, self._pending = self._pending, []
+        group: list[_Job] = []
+        for job in jobs:
+            if job.write is not None:
+                group.append(job)
+                continue
             self._commit(group)
+            group = []
+            self._run_alone(job)
+        self._commit(group)
 
     def _run_alone(self, job: _Job) -> None:
         assert job.run is not None

@@ -3,9 +3,9 @@
 One `Runner` owns the agent of the current run. `start` continues or starts a run
 (`Recorder.open_run`) and starts the loop task; the loop ticks at the configured rate
 while running; `stop` ends it and writes the agent's snapshot. A tick runs
-``agent.tick()`` in a worker thread under `lock` and takes from the agent what the store
-needs (`TickRecord`); the lock is released, the `Recorder` (the store's only writer)
-writes it, and then the post-tick hooks run (the `Publisher` publishes ``tick``,
+``agent.tick()`` under `lock` and takes from the agent what the store needs
+(`TickRecord`); the lock is released, the `Recorder` (the store's only writer) writes
+it, and then the post-tick hooks run (the `Publisher` publishes ``tick``,
 ``goal`` and ``network`` events). A failing tick is logged and counted and the loop goes
 on; `/healthz` reports the count, the last error and the last tick time.
 
@@ -236,7 +236,7 @@ class Runner:
                 await self.checkpoint()
             except Exception:
                 logger.exception("cannot write the snapshot at shutdown")
-        await asyncio.to_thread(self.recorder.close)
+        self.recorder.close()
 
     async def checkpoint(self) -> None:
         """Write the agent's snapshot now (the journal and the history stay replayable)."""
@@ -314,7 +314,7 @@ class Runner:
                 return None
             run_id = self.run_id
             try:
-                record = await asyncio.to_thread(self._advance)
+                record = self._advance()
             except Exception as error:
                 logger.exception("tick failed (run %d after tick %d)", run_id, self.agent_tick)
                 self.record_error(f"{type(error).__name__}: {error}")
@@ -353,7 +353,12 @@ class Runner:
             await asyncio.wait([self._writing[-1]])  # written in order: the newest is last
 
     def _advance(self) -> TickRecord:
-        """Tick the agent and take what the store needs (worker thread, lock held)."""
+        """Tick the agent and take what the store needs (lock held).
+
+        On the event loop, not in a worker thread: the agent is pure Python, so a thread
+        gains no parallelism, and measured under load (`benchmarks/bench_service.py`) its
+        GIL hand-overs held the lock longer and halved the tick rate with 30 PATCHing
+        clients."""
         agent = self.agent
         result = jsonable(agent.tick().as_dict())
         self.agent_tick = int(result["tick"])
