@@ -111,7 +111,7 @@ def migration_lock(url: str, timeout: float = 60.0) -> Iterator[None]:
             except BlockingIOError:
                 if time.monotonic() > deadline:
                     raise StoreBusyError(
-                        f"migrations of {path.with_suffix('')} did not finish "
+                        f"migrations of {str(path)[: -len('.migrate.lock')]} did not finish "
                         f"within {timeout:g} s in another process"
                     ) from None
                 time.sleep(0.05)
