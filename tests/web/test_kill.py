@@ -4,6 +4,7 @@ accepted command is lost, and the run goes on (bounded: 8 kills, under a minute)
 
 from __future__ import annotations
 
+import http.client
 import random
 import sqlite3
 import threading
@@ -35,8 +36,8 @@ def racing(url: str, value: float, outcome: dict[str, int]) -> None:
     """A PATCH that may be cut off by the kill."""
     try:
         outcome["status"] = send_json("PATCH", url, {"motivation": value})[0]
-    except OSError:
-        pass
+    except (OSError, http.client.HTTPException, ValueError):
+        pass  # cut off: not acknowledged
 
 
 def test_kill_9_when_repeated_at_random_moments_then_nothing_accepted_is_lost(
