@@ -125,10 +125,16 @@ def cmd_serve(args: argparse.Namespace) -> int:
     import uvicorn
 
     from app.scenarios.loader import load_scenario
+    from app.store.lock import StoreBusyError, writer_lock
     from app.web.app import create_app
 
     settings = settings_from_args(args)
     load_scenario(settings.scenario)  # fail early, with the loader's message
+    try:
+        writer = writer_lock(settings.database_url)  # one writer per store
+    except StoreBusyError as error:
+        print(f"dbn: error: {error}", file=sys.stderr)
+        return 3
     family = socket.AF_INET6 if ":" in settings.host else socket.AF_INET
     try:
         sock = socket.create_server((settings.host, settings.port), family=family)
@@ -137,6 +143,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
             f"dbn: error: cannot listen on {settings.host}:{settings.port}: {error}",
             file=sys.stderr,
         )
+        writer.release()
         return 2
     port = sock.getsockname()[1]
     settings = settings.model_copy(update={"port": port})
@@ -153,7 +160,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
         print(f"dbn: new access token; log in once at {login_url(url, token)}", flush=True)
 
     config = uvicorn.Config(
-        create_app(settings, on_new_token=print_login),
+        create_app(settings, on_new_token=print_login, writer=writer),
         log_level="info",
         timeout_graceful_shutdown=5,
         lifespan="on",
@@ -168,6 +175,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
     finally:
         signal.signal(signal.SIGTERM, previous)
         sock.close()
+        writer.release()
     how = " (SIGTERM)" if terminated.received else ""
     print(f"dbn: stopped{how}", flush=True)
     return 0

@@ -48,6 +48,7 @@ def test_migrations_when_applied_to_empty_file_then_every_table_exists(tmp_path:
         "behaviours",
         "ticks",
         "access_tokens",
+        "commands",
     }
 
 
