@@ -45,7 +45,14 @@ Options the agent reads from the scenario's `options` (the rest go to the engine
 - `completion_bonus` λ (`app.agent.network_manager`);
 - `motivation_scale` s (default 1): the network sees a goal's motivation as s·m, so people
   keep setting motivations from 0 to 1 (figure 3-6's percentages) while a scenario
-  keeps the goal strength its parameters were fitted with (γ·s·m per goal link).
+  keeps the goal strength its parameters were fitted with (γ·s·m per goal link);
+- `planning` w (default 0, the pure network): the hybrid look-ahead of
+  `app.agent.lookahead` adds w·γ·m'·2^(−k) to the k-th behaviour of each goal's plan;
+- `stuck_window` W (default from the map, `app.agent.progress.stuck_window`) and
+  `failure_window` F (default W; 0: goals never fail): progress, failed goals and their
+  retry (`app.agent.progress`). After the action, every goal's progress is judged; goals
+  that fail leave the network, failed goals that are retried come back (goal changes
+  `failed` and `restarted` with `retry`).
 """
 
 from __future__ import annotations
@@ -60,26 +67,39 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from app.agent.environment import EnvironmentManager
+from app.agent.lookahead import GoalPlan, Lookahead, add_bonus
 from app.agent.network_manager import (
     BehaviourNetworkManager,
     GoalChange,
     GoalChangeKind,
     behaviour_data,
 )
+from app.agent.progress import GoalView, ProgressTracker, Verdict, stuck_window
+from app.agent.symbolic import Keys, SymbolicModel
 from app.agent.tags import TagRejection, WirelessTagManager
 from app.agent.world_spec import WorldSpec
 from app.engine.links import build_links
-from app.engine.model import Behaviour, WorldState
+from app.engine.model import Behaviour, Goal, WorldState, normalise
 from app.engine.network import BehaviourNetwork, Decision
 from app.engine.vocabulary import GoalStatus
 from app.scenarios.build import behaviour_from_spec
 from app.scenarios.schema import ScenarioSpec
 from app.sim.grid import Cell
+from app.sim.perception import UNEXPLORED, found, have, near
 from app.sim.world import Action, ActionType, GridWorld, State, StepResult
 
 log = logging.getLogger(__name__)
 
-AGENT_OPTIONS = frozenset({"completion_bonus", "motivation_scale", "relevance"})
+AGENT_OPTIONS = frozenset(
+    {
+        "completion_bonus",
+        "motivation_scale",
+        "relevance",
+        "planning",
+        "stuck_window",
+        "failure_window",
+    }
+)
 """Scenario options read by the agent and not passed to the engine."""
 SNAPSHOT_VERSION = 1
 
@@ -143,6 +163,12 @@ class TickResult:
     threshold: float = 0.0
     iterations: int = 0
     held: str | None = None
+    progressed: tuple[str, ...] = ()
+    """Goals that progressed this tick (`app.agent.progress`; completed ones included)."""
+    taking_part: tuple[str, ...] = ()
+    """Goals taking part after this tick."""
+    plan: tuple[str, ...] = ()
+    """The look-ahead's (or the planner agent's) plan for the most wanted goal."""
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready data."""
@@ -167,6 +193,9 @@ class TickResult:
             "threshold": self.threshold,
             "iterations": self.iterations,
             "held": self.held,
+            "progressed": list(self.progressed),
+            "taking_part": list(self.taking_part),
+            "plan": list(self.plan),
         }
 
 
@@ -230,6 +259,18 @@ class Agent:
         self.signature: tuple[tuple[str, ...], tuple[str, ...]] | None = None
         self.failures = 0
         self.hooks: list[Callable[[TickResult], None]] = []
+        self.object_names = {o.id: o.name for o in self.sim.config.objects}
+        self.planning = float(options.get("planning", 0.0) or 0.0)
+        window = options.get("stuck_window")
+        self.window = int(window) if window else stuck_window(self.sim.grid, self.sim.config.robot)
+        failure = options.get("failure_window")
+        self.progress = ProgressTracker(
+            self.window, failure_window=None if failure is None else int(failure)
+        )
+        self.lookahead = Lookahead(self.planning)
+        self.seen_objects: set[str] = set()
+        """Ids of every object the robot has ever seen (or held)."""
+        self.plans: list[GoalPlan] = []
 
     @classmethod
     def from_scenario(
@@ -272,14 +313,25 @@ class Agent:
         network.activation = {k: v for k, v in self.activation.items() if k in names}
         network.rng = self.rng
         committed = self._committed(behaviours, state)
-        decision = network.decide(state, committed=committed)
+        decision = self._decide(network, behaviours, goals, state, committed)
         self.activation = dict(network.activation)
         self.energies = dict(decision.energies)
 
         result, action, message = self._act(decision)
+        self._see(result.state)
         after = self.env.world_state(result.state)
-        changes += self._record(self.manager.complete_achieved(after), "robot")
+        completed = self.manager.complete_achieved(after)
+        changes += self._record(completed, "robot")
         self._remember(decision, result, action)
+        failed = action is None and decision.selected is not None or not result.ok
+        verdict = self._judge(
+            after,
+            decision.selected,
+            failed and decision.selected is not None,
+            message or result.message,
+        )
+        changes += self._apply_verdict(verdict)
+        progressed = (*verdict.progressed, *(c.goal for c in completed))
 
         tick = TickResult(
             tick=now,
@@ -302,6 +354,9 @@ class Agent:
             threshold=decision.threshold,
             iterations=decision.iterations,
             held=result.state.hand,
+            progressed=progressed,
+            taking_part=tuple(n for n, g in self.manager.goals.items() if g.takes_part),
+            plan=next((p.plan.steps for p in self.plans if p.plan is not None), ()),
         )
         for hook in self.hooks:
             try:
@@ -309,6 +364,108 @@ class Agent:
             except Exception:  # a subscriber's failure must not stop the robot
                 log.exception("tick hook failed")
         return tick
+
+    def _decide(
+        self,
+        network: BehaviourNetwork,
+        behaviours: list[Behaviour],
+        goals: list[Goal],
+        state: WorldState,
+        committed: list[str],
+    ) -> Decision:
+        """The network's decision, with the look-ahead's bonus when `planning` > 0."""
+        self.plans = []
+        if self.planning > 0 and goals:
+            model = self.model(behaviours)
+            explorers = [b.name for b in behaviours if (b.action or {}).get("type") == "explore"]
+            bonus, self.plans = self.lookahead.bonuses(
+                model,
+                state.keys,
+                [(g.name, g.condition, g.motivation) for g in goals if g.motivation > 0],
+                gamma=self.params.gamma,
+                explorers=explorers,
+                signature=(self.manager.signature(), frozenset(self.seen_objects)),
+            )
+            network.activation = add_bonus(network.activation, bonus)
+        return network.decide(state, committed=committed)
+
+    def model(self, behaviours: list[Behaviour] | None = None) -> SymbolicModel:
+        """The symbolic model of the known behaviours (all of them by default) as the
+        robot knows the world now: remembered cells, objects it has seen."""
+        if behaviours is None:
+            behaviours = [r.behaviour for r in self.manager.behaviours.values()]
+        names = self.object_names
+        cells = {names[i]: c for i, c in self.sim.memory.objects.items() if i in names}
+        return SymbolicModel(
+            behaviours,
+            names,
+            cells=cells,
+            never_findable=[names[i] for i in self.seen_objects if i in names],
+            robot=self.sim.robot,
+        )
+
+    def _see(self, sim: State) -> None:
+        self.seen_objects.update(obj for obj, _cell in sim.known)
+        if sim.hand is not None:
+            self.seen_objects.add(sim.hand)
+
+    def goal_views(self, state: WorldState) -> list[GoalView]:
+        """Every goal as the progress tracker judges it (`app.agent.progress`)."""
+        model = self.model()
+        serves = self.manager.serves()
+        keys: Keys = state.keys
+        blind = keys - {normalise(UNEXPLORED)}
+        seen = {self.object_names[i] for i in self.seen_objects if i in self.object_names}
+        views = []
+        for g in self.manager.goals.values():
+            serving = frozenset(b for b, served in serves.items() if g.name in served)
+            props: set[str] = set()
+            explores = False
+            for b in serving:
+                behaviour = self.manager.behaviours[b].behaviour
+                props |= behaviour.pre_keys | behaviour.add_keys | behaviour.delete_keys
+                explores = explores or (behaviour.action or {}).get("type") == "explore"
+            named = sum(
+                1
+                for n in seen
+                if {normalise(found(n)), normalise(near(n)), normalise(have(n))} & props
+            )
+            judged = g.takes_part or g.status is GoalStatus.FAILED
+            distance = model.relaxed_distance(keys, g.condition) if judged else float("inf")
+            reachable = judged and (
+                model.relaxed_distance(blind, g.condition, optimistic=False) < float("inf")
+            )
+            views.append(
+                GoalView(
+                    name=g.name,
+                    condition=g.condition,
+                    status=g.status.value,
+                    takes_part=g.takes_part,
+                    distance=distance,
+                    reachable=reachable,
+                    serving=serving,
+                    found=named,
+                    explores=explores,
+                )
+            )
+        return views
+
+    def _judge(
+        self, state: WorldState, selected: str | None, failed: bool, message: str
+    ) -> Verdict:
+        return self.progress.update(
+            self.tick_count,
+            self.goal_views(state),
+            selected=selected,
+            action_failed=failed,
+            message=message,
+            unknown=self.sim.memory.unknown,
+        )
+
+    def _apply_verdict(self, verdict: Verdict) -> list[dict[str, Any]]:
+        changes = [self.manager.fail(name, reason) for name, reason in verdict.fail]
+        changes += [self.manager.retry(name, why) for name, why in verdict.retry]
+        return self._record(changes, "robot")
 
     def _read_tags(
         self, sim: State, changes: list[dict[str, Any]]
@@ -458,8 +615,8 @@ class Agent:
         """Set a goal's motivation (finite, 0 to 1). KeyError: unknown goal; ValueError: value."""
         return self._user(self.manager.set_motivation(goal_name, value))
 
-    def approve(self, goal_name: str) -> dict[str, Any]:
-        return self._user(self.manager.approve(goal_name))
+    def approve(self, goal_name: str, motivation: float | None = None) -> dict[str, Any]:
+        return self._user(self.manager.approve(goal_name, motivation))
 
     def cancel(self, goal_name: str) -> dict[str, Any]:
         return self._user(self.manager.cancel(goal_name))
@@ -474,7 +631,7 @@ class Agent:
     def _restart(self, goal_name: str) -> GoalChange:
         """Restore the goal's object's initial propositions, put back the objects used for
         it (where they started; the robot remembers that place), make it active (§5.1.3)."""
-        record = self.manager.goal(goal_name)
+        record = self.manager.check_restart(goal_name)
         source = record.source
         if source is None:
             initial = list(self.spec.state)
@@ -637,6 +794,8 @@ class Agent:
             "pending": list(self.pending),
             "signature": [list(part) for part in self.signature] if self.signature else None,
             "failures": self.failures,
+            "progress": self.progress.to_data(),
+            "seen_objects": sorted(self.seen_objects),
         }
         json.dumps(data)  # fail here, not in the caller, if something is not JSON
         return data
@@ -675,4 +834,7 @@ class Agent:
             (tuple(signature[0]), tuple(signature[1])) if signature is not None else None
         )
         agent.failures = int(snapshot["failures"])
+        if "progress" in snapshot:
+            agent.progress.load_data(snapshot["progress"])
+        agent.seen_objects = set(snapshot.get("seen_objects", ()))
         return agent

@@ -56,7 +56,10 @@ class GoalChangeKind(StrEnum):
     CANCELLED = "cancelled"
     """A person withdrew it."""
     RESTARTED = "restarted"
-    """Made active again, its object's initial propositions restored."""
+    """Made active again, its object's initial propositions restored; or a failed goal
+    retried (detail `retry` says why)."""
+    FAILED = "failed"
+    """It made no progress while tried (detail `reason`, table 3-1)."""
 
 
 @dataclass
@@ -70,6 +73,10 @@ class GoalRecord:
     source: str | None = None
     """The object whose tag taught it; None for the robot's own goals."""
     initial_motivation: float = 1.0
+    reason: str | None = None
+    """Why it failed (None unless `failed`)."""
+    version: int = 1
+    """+1 on every change (the API's ETag / If-Match)."""
 
     @property
     def takes_part(self) -> bool:
@@ -82,6 +89,8 @@ class GoalRecord:
             "motivation": self.motivation,
             "status": self.status.value,
             "source": self.source,
+            "reason": self.reason,
+            "version": self.version,
         }
 
     def to_data(self) -> dict[str, Any]:
@@ -96,6 +105,8 @@ class GoalRecord:
             status=GoalStatus(data["status"]),
             source=data["source"],
             initial_motivation=float(data["initial_motivation"]),
+            reason=data.get("reason"),
+            version=int(data.get("version", 1)),
         )
 
 
@@ -136,6 +147,10 @@ def check_motivation(value: float) -> float:
     if not math.isfinite(value) or not 0.0 <= value <= 1.0:
         raise ValueError(f"motivation must be a finite number from 0 to 1, got {value}")
     return value
+
+
+CANCELLABLE = frozenset({GoalStatus.NEW, GoalStatus.ACTIVE})
+RESTARTABLE = frozenset({GoalStatus.COMPLETED, GoalStatus.FAILED, GoalStatus.CANCELLED})
 
 
 class BehaviourNetworkManager:
@@ -288,25 +303,62 @@ class BehaviourNetworkManager:
             record.status = GoalStatus.ACTIVE
         return self._change(record, GoalChangeKind.CHANGED, {"previous": before})
 
-    def approve(self, name: str) -> GoalChange:
+    def approve(self, name: str, motivation: float | None = None) -> GoalChange:
+        """A new goal becomes active, with `motivation` when one is given."""
         record = self.goal(name)
         if record.status is not GoalStatus.NEW:
             raise ValueError(f"goal {name!r} is {record.status.value}, only new goals are approved")
+        if motivation is not None:
+            record.motivation = check_motivation(motivation)
         record.status = GoalStatus.ACTIVE
         return self._change(record, GoalChangeKind.APPROVED)
 
-    def cancel(self, name: str) -> GoalChange:
+    def check_cancel(self, name: str) -> GoalRecord:
+        """The goal, if it may be cancelled: only a new or active one (ValueError otherwise)."""
         record = self.goal(name)
+        if record.status not in CANCELLABLE:
+            raise ValueError(
+                f"goal {name!r} is {record.status.value}, only new or active goals are cancelled"
+            )
+        return record
+
+    def cancel(self, name: str) -> GoalChange:
+        record = self.check_cancel(name)
         record.status = GoalStatus.CANCELLED
         return self._change(record, GoalChangeKind.CANCELLED)
 
+    def check_restart(self, name: str) -> GoalRecord:
+        """The goal, if it may be restarted: only a completed, failed or cancelled one."""
+        record = self.goal(name)
+        if record.status not in RESTARTABLE:
+            raise ValueError(
+                f"goal {name!r} is {record.status.value}, only completed, failed or "
+                "cancelled goals are restarted"
+            )
+        return record
+
     def restart(self, name: str, detail: Mapping[str, Any] | None = None) -> GoalChange:
         """Active again; a goal without motivation gets its initial motivation back."""
-        record = self.goal(name)
+        record = self.check_restart(name)
         record.status = GoalStatus.ACTIVE
+        record.reason = None
         if record.motivation <= 0:
             record.motivation = record.initial_motivation
         return self._change(record, GoalChangeKind.RESTARTED, detail)
+
+    def fail(self, name: str, reason: str) -> GoalChange:
+        """An active goal that made no progress becomes failed, with the reason."""
+        record = self.goal(name)
+        record.status = GoalStatus.FAILED
+        record.reason = reason
+        return self._change(record, GoalChangeKind.FAILED, {"reason": reason})
+
+    def retry(self, name: str, why: str) -> GoalChange:
+        """A failed goal is active again (learned something for it, or its back-off ended)."""
+        record = self.goal(name)
+        record.status = GoalStatus.ACTIVE
+        record.reason = None
+        return self._change(record, GoalChangeKind.RESTARTED, {"retry": why})
 
     def complete_achieved(self, state: WorldState) -> list[GoalChange]:
         """Active goals whose condition is true become completed."""
@@ -333,6 +385,7 @@ class BehaviourNetworkManager:
         kind: GoalChangeKind,
         detail: Mapping[str, Any] | None = None,
     ) -> GoalChange:
+        record.version += 1
         return GoalChange(
             goal=record.name,
             change=kind,

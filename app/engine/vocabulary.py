@@ -31,6 +31,9 @@ class GoalStatus(StrEnum):
     """Its condition was achieved."""
     CANCELLED = "cancelled"
     """Withdrawn by a person; leaves the network with the behaviours serving only it."""
+    FAILED = "failed"
+    """Made no progress while tried (table 3-1); out of the network like a cancelled goal
+    until it is retried (`app.agent.progress`)."""
 
 
 class Strategy(StrEnum):

@@ -6,7 +6,18 @@
                 "goal_changes", "committed", "action_ok"}, ...],
      "summary": {"ticks", "completed_goals", "all_goals_completed", "objective",
                  "objective_completed", "objective_tick", "optimal_ticks",
-                 "ratio_to_optimal", "oscillation", "failures", "tags_rejected"}}
+                 "ratio_to_optimal", "oscillation", "stuck", "failed_goals",
+                 "motivation_order", "failures", "tags_rejected", "agent"}}
+
+`completed_goals` are in completion order; `failed_goals` name the goals that failed, in
+the order they first failed; `stuck` is `app.experiments.stuck`'s finding (oscillation
+is one kind of stuck). `motivation_order` judges item 7 of issue 7 ("among goals whose
+behaviours are known and equally reachable, the most wanted is done first"): for every
+objective goal B completed at tick t and every objective goal A wanted more
+(m(A) > m(B)) such that both were reachable with what the robot knew (their distance
+finite without exploring) before t, the pair is in order when A was completed before
+B. It is `{"in_order", "pairs", "follows"}` (`follows`: every pair in order; null when
+there is no pair). `agent` is `network` or `planner` (`--agent`).
 
 The run stops when every goal (the robot's `Explore` included) is completed, when the
 tick limit is reached, or, with ``stop="objective"``, as soon as the scenario's objective
@@ -21,9 +32,11 @@ from collections.abc import Hashable
 from typing import Any, Literal
 
 from app.agent.agent import Agent, TickResult, counts_for_objective
+from app.agent.planner_agent import PlannerAgent
 from app.agent.tags import WirelessTagManager
 from app.engine.vocabulary import GoalStatus
 from app.experiments.oscillation import detect_oscillation, progress_flags
+from app.experiments.stuck import detect_stuck
 from app.scenarios.build import behaviour_from_spec
 from app.scenarios.schema import ScenarioSpec
 from app.sim.planner import optimal_plan
@@ -98,24 +111,38 @@ def run_grid(
     seed: int,
     stop: Literal["all", "objective"] = "all",
     record_ticks: bool = True,
+    agent_kind: Literal["network", "planner"] = "network",
 ) -> dict[str, Any]:
     """Run a grid scenario; the `dbn run --json` document (module docstring)."""
     limit = spec.ticks if ticks is None else ticks
     if limit < 1:
         raise ValueError("ticks must be at least 1")
-    agent = Agent.from_scenario(spec, seed=seed)
+    factory = PlannerAgent if agent_kind == "planner" else Agent
+    agent = factory.from_scenario(spec, seed=seed)
     initial = _progress(agent)
     records: list[dict[str, Any]] = []
     selected: list[str | None] = []
     progress: list[Hashable] = []
     rejected: list[dict[str, str]] = []
     objective_tick: int | None = None
+    progressed: list[tuple[str, ...]] = []
+    taking_part: list[tuple[str, ...]] = []
+    completed_at: dict[str, int] = {}
+    failed_goals: list[str] = []
     for _ in range(limit):
         result = agent.tick()
         if record_ticks:
             records.append(_tick_record(result))
         selected.append(result.selected)
         progress.append(_progress(agent))
+        progressed.append(result.progressed)
+        taking_part.append(result.taking_part)
+        for change in result.goal_changes:
+            name = str(change["goal"])
+            if change["change"] == "completed":
+                completed_at[name] = result.tick
+            elif change["change"] == "failed" and name not in failed_goals:
+                failed_goals.append(name)
         rejected += [dict(r) for r in result.tags_rejected]
         if objective_tick is None and agent.objective_completed():
             objective_tick = result.tick
@@ -132,9 +159,10 @@ def run_grid(
     summary = {
         "scenario": spec.name,
         "ticks": agent.tick_count,
-        "completed_goals": [
-            n for n, g in agent.manager.goals.items() if g.status is GoalStatus.COMPLETED
-        ],
+        "completed_goals": sorted(
+            (n for n, g in agent.manager.goals.items() if g.status is GoalStatus.COMPLETED),
+            key=lambda n: completed_at.get(n, 0),
+        ),
         "all_goals_completed": agent.all_goals_completed(),
         "objective": agent.objective(),
         "objective_completed": objective_tick is not None,
@@ -142,8 +170,37 @@ def run_grid(
         "optimal_ticks": optimum,
         "ratio_to_optimal": ratio,
         "oscillation": detect_oscillation(selected, progress_flags(progress, initial)).as_dict(),
+        "stuck": detect_stuck(progressed, taking_part, selected, window=agent.window).as_dict(),
+        "failed_goals": failed_goals,
+        "motivation_order": motivation_order(agent, completed_at),
         "failures": agent.failures,
         "tags_rejected": rejected,
         "seed": seed,
+        "agent": agent_kind,
     }
     return {"ticks": records, "summary": summary}
+
+
+def motivation_order(agent: Agent, completed_at: dict[str, int]) -> dict[str, Any]:
+    """`{"in_order", "pairs", "follows"}` (module docstring)."""
+    goals = {n: g for n, g in agent.manager.goals.items() if counts_for_objective(g.condition)}
+    reachable = {
+        n: p.reachable_tick
+        for n, p in agent.progress.goals.items()
+        if n in goals and p.reachable_tick is not None
+    }
+    pairs = in_order = 0
+    for b, t in completed_at.items():
+        if b not in goals or b not in reachable or reachable[b] >= t:
+            continue
+        for a, r in reachable.items():
+            if a == b or goals[a].motivation <= goals[b].motivation or r >= t:
+                continue
+            pairs += 1
+            done = completed_at.get(a)
+            in_order += done is not None and done <= t
+    return {
+        "in_order": in_order,
+        "pairs": pairs,
+        "follows": None if pairs == 0 else in_order == pairs,
+    }

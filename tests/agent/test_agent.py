@@ -166,6 +166,8 @@ def test_goal_control_when_approval_required_then_new_goal_waits_for_a_person() 
         "motivation": 0.5,
         "status": "active",
         "source": "sugar",
+        "reason": None,
+        "version": 5,
     }
 
 

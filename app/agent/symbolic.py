@@ -1,0 +1,348 @@
+"""A symbolic model of the robot's *known* behaviours, for progress, look-ahead and planning.
+
+The robot never sees the true map here: a state is the set of true propositions
+(normalised keys), and a step is a known behaviour applied STRIPS-fashion to the
+propositions its senses do not decide, S' = (S − del) ∪ add. The sensed propositions
+(`app.sim.perception`) change as the robot's own actions change them, which it knows
+about itself:
+
+- `go_to T` needs `T Found` and not `Near T`; afterwards `Near T` is true and every other
+  `Near X` false (the robot has walked away);
+- `pick_up T` needs `Near T` and `Hand Empty`; afterwards `Have T`, `Hand Full` true,
+  `Near T`, `T Found`, `Hand Empty` false;
+- `use T` needs `Have T` (then `Have T`, `Hand Full` false, `Hand Empty` true) or
+  `Near T` (then `Near T`, `T Found` false); `T` is used up either way;
+- `put_down` (the held object H) makes `Have H`, `Hand Full` false and `Hand Empty`,
+  `H Found`, `Near H` true;
+- `explore` behaviours are not steps; instead, while `Unexplored` is true, a pseudo-step
+  **find T** makes `T Found` true for an object T that a known behaviour names (an action
+  target or a `T Found` precondition) and that was never seen, held or used up: what
+  exploring is for. Its cost is `FIND_COST`.
+
+Costs are ticks: a `go_to` costs its estimated walk (Manhattan distance between the cells
+the robot remembers; `UNKNOWN_DISTANCE` when a cell is not known), every other step 1.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+
+from app.engine.model import Behaviour, normalise
+from app.sim.perception import (
+    HAND_EMPTY,
+    HAND_FULL,
+    UNEXPLORED,
+    found,
+    have,
+    near,
+    sensed_vocabulary,
+)
+
+FIND_COST = 10
+"""Estimated ticks of exploring to find an object never seen (a find pseudo-step)."""
+UNKNOWN_DISTANCE = 10
+"""Estimated ticks of a walk whose end cells are not both known."""
+DEFAULT_NODE_BUDGET = 4000
+"""Search nodes expanded at most per plan (the bounded cost per tick)."""
+FIND = "find "
+"""Prefix of a find pseudo-step's name in a plan (`find Sugar`)."""
+_USED = "\x00used "
+_HAND_EMPTY, _HAND_FULL, _UNEXPLORED = (normalise(p) for p in (HAND_EMPTY, HAND_FULL, UNEXPLORED))
+
+Keys = frozenset[str]
+
+
+@dataclass(frozen=True)
+class Step:
+    """One step the model can take: a known behaviour, or finding an object by exploring."""
+
+    name: str
+    pre: Keys
+    add: Keys
+    delete: Keys
+    kind: str
+    """`go_to`, `pick_up`, `use`, `put_down`, `wait` or `find`."""
+    target: str | None = None
+    """The target object's name, normalised."""
+
+
+@dataclass(frozen=True)
+class SymbolicPlan:
+    """A plan over known behaviours: steps in order and their estimated cost in ticks."""
+
+    steps: tuple[str, ...]
+    cost: float
+    expanded: int
+
+
+class SymbolicModel:
+    """The known behaviours as steps over proposition sets (module docstring)."""
+
+    def __init__(
+        self,
+        behaviours: Iterable[Behaviour],
+        objects: Mapping[str, str],
+        *,
+        cells: Mapping[str, tuple[int, int]] | None = None,
+        never_findable: Iterable[str] = (),
+        robot: tuple[int, int] | None = None,
+    ) -> None:
+        """`objects`: object id → name, the names the robot's senses know (its sensed
+        vocabulary; an action may name its target by either);
+        `cells`: object name → the cell where the robot remembers it; `never_findable`:
+        names seen already (so exploring will not find them again); `robot`: the robot's
+        cell now (where the first walk starts)."""
+        self.robot = robot
+        names = list(dict.fromkeys(objects.values()))
+        self.ids = {normalise(i): normalise(n) for i, n in objects.items()}
+        self.display = {normalise(n): n for n in names}
+        self.sensed = frozenset(normalise(p) for p in sensed_vocabulary(names))
+        self.cells = {normalise(k): v for k, v in (cells or {}).items()}
+        self.steps: list[Step] = []
+        wanted: set[str] = set()
+        for b in behaviours:
+            step = self._step(b)
+            if step is None:
+                continue
+            self.steps.append(step)
+            if step.target is not None:
+                wanted.add(step.target)
+            for key in b.pre_keys:
+                for name in self.display:
+                    if key == normalise(found(self.display[name])):
+                        wanted.add(name)
+        seen = {normalise(n) for n in never_findable}
+        self.wanted = sorted(n for n in wanted if n in self.display)
+        """Objects that known behaviours name."""
+        self.findable = [n for n in self.wanted if n not in seen]
+
+    def _step(self, b: Behaviour) -> Step | None:
+        data = b.action or {}
+        kind = str(data.get("type", "wait"))
+        if kind == "explore":
+            return None
+        raw = data.get("target")
+        target = normalise(raw) if isinstance(raw, str) and raw else None
+        if target is not None and target not in self.display:
+            target = self.ids.get(target)
+        pre = set(b.pre_keys)
+        add = {k for k in b.add_keys if k not in self.sensed}
+        delete = {k for k in b.delete_keys if k not in self.sensed}
+        if kind not in ("go_to", "pick_up", "use", "put_down", "wait"):
+            return None
+        if kind in ("go_to", "pick_up") and target is None:
+            return None
+        return Step(b.name, frozenset(pre), frozenset(add), frozenset(delete), kind, target)
+
+    # --- transitions -------------------------------------------------------------------
+
+    def _held(self, state: Keys) -> str | None:
+        for name, shown in self.display.items():
+            if normalise(have(shown)) in state:
+                return name
+        return None
+
+    def successors(self, state: Keys) -> list[tuple[str, Keys, float]]:
+        """(step name, next state, cost in ticks) for every step that can run in `state`."""
+        out: list[tuple[str, Keys, float]] = []
+        for step in self.steps:
+            nxt = self.apply(step, state)
+            if nxt is not None:
+                out.append((step.name, nxt, self.cost(step, state)))
+        if _UNEXPLORED in state:
+            for name in self.findable:
+                shown = self.display[name]
+                if (
+                    normalise(found(shown)) in state
+                    or normalise(have(shown)) in state
+                    or _USED + name in state
+                ):
+                    continue
+                out.append(
+                    (
+                        FIND + shown,
+                        state | {normalise(found(shown)), "\x00found " + name},
+                        FIND_COST,
+                    )
+                )
+        return out
+
+    def apply(self, step: Step, state: Keys) -> Keys | None:
+        """The state after `step`, or None when it cannot run (or would change nothing)."""
+        if not step.pre <= state:
+            return None
+        s = set(state)
+        s -= step.delete
+        s |= step.add
+        t = step.target
+        shown = self.display.get(t) if t is not None else None
+        if step.kind == "go_to":
+            assert shown is not None
+            if normalise(found(shown)) not in state or normalise(near(shown)) in state:
+                return None
+            s = {k for k in s if not self._is_near(k)}
+            s.add(normalise(near(shown)))
+        elif step.kind == "pick_up":
+            assert shown is not None
+            if normalise(near(shown)) not in state or _HAND_EMPTY not in state:
+                return None
+            s -= {normalise(near(shown)), normalise(found(shown)), _HAND_EMPTY}
+            s |= {normalise(have(shown)), _HAND_FULL}
+        elif step.kind == "use":
+            held = self._held(state)
+            if shown is None or held == t:
+                if held is None:
+                    return None
+                held_shown = self.display[held]
+                s -= {normalise(have(held_shown)), _HAND_FULL}
+                s |= {_HAND_EMPTY, _USED + held}
+            elif normalise(near(shown)) in state:
+                s -= {normalise(near(shown)), normalise(found(shown))}
+                s.add(_USED + str(t))
+            else:
+                return None
+        elif step.kind == "put_down":
+            held = self._held(state)
+            if held is None:
+                return None
+            held_shown = self.display[held]
+            s -= {normalise(have(held_shown)), _HAND_FULL}
+            s |= {_HAND_EMPTY, normalise(found(held_shown)), normalise(near(held_shown))}
+        result = frozenset(s)
+        return result if result != state else None
+
+    def _is_near(self, key: str) -> bool:
+        return key.startswith("near ") and key in self.sensed
+
+    def position(self, state: Keys) -> str | None:
+        """The object the robot stands next to in `state` (None: where it is now)."""
+        for name, shown in self.display.items():
+            if normalise(near(shown)) in state:
+                return name
+        return None
+
+    def cost(self, step: Step, state: Keys) -> float:
+        if step.kind != "go_to":
+            return 1.0
+        assert step.target is not None
+        end = self.cells.get(step.target)
+        here = self.position(state)
+        start = self.cells.get(here) if here is not None else self.robot
+        if end is None or start is None or "\x00found " + step.target in state:
+            return float(UNKNOWN_DISTANCE)
+        return float(max(1, abs(end[0] - start[0]) + abs(end[1] - start[1]) - 1))
+
+    # --- distance and search -----------------------------------------------------------
+
+    def relaxed_distance(self, state: Keys, goal: str, *, optimistic: bool = True) -> float:
+        """h_add(G): the additive delete-relaxation estimate of the number of steps still
+        needed for `goal` (each step counted 1): c(p) = 0 for p true, else the least
+        1 + Σ c(q), q ∈ pre(step), over the steps adding p; c(G) = c(goal key).
+
+        `optimistic` (the progress estimate): an object that a known behaviour names can
+        be found (while `Unexplored`), walked to and picked up, one step each, even
+        before the behaviours doing so are known (they usually come on its own tag).
+        Without it only known steps count and nothing is found: a finite value then means
+        the goal is reachable with what the robot knows. Infinity when nothing reaches it.
+        """
+        key = normalise(goal)
+        cost: dict[str, float] = {p: 0.0 for p in state}
+        if key in cost:
+            return 0.0
+        steps = [(s.pre | self._implicit(s), self._adds(s)) for s in self.steps]
+        if optimistic:
+            findable = set(self.findable)
+            for name in self.wanted:
+                shown = self.display[name]
+                if _USED + name in state:
+                    continue
+                f, n = normalise(found(shown)), normalise(near(shown))
+                if (
+                    name in findable
+                    and _UNEXPLORED in state
+                    and normalise(have(shown)) not in state
+                ):
+                    steps.append((frozenset(), frozenset({f})))
+                steps.append((frozenset({f}), frozenset({n})))
+                steps.append((frozenset({n, _HAND_EMPTY}), frozenset({normalise(have(shown))})))
+        changed = True
+        while changed:
+            changed = False
+            for pre, adds in steps:
+                total = 1.0
+                for p in pre:
+                    c = cost.get(p)
+                    if c is None:
+                        break
+                    total += c
+                else:
+                    for p in adds:
+                        if total < cost.get(p, float("inf")):
+                            cost[p] = total
+                            changed = True
+        return cost.get(key, float("inf"))
+
+    def _implicit(self, step: Step) -> Keys:
+        shown = self.display.get(step.target) if step.target is not None else None
+        if shown is None:
+            return frozenset()
+        if step.kind == "go_to":
+            return frozenset({normalise(found(shown))})
+        if step.kind == "pick_up":
+            return frozenset({normalise(near(shown)), _HAND_EMPTY})
+        return frozenset()
+
+    def _adds(self, step: Step) -> Keys:
+        shown = self.display.get(step.target) if step.target is not None else None
+        extra: set[str] = set()
+        if shown is not None and step.kind == "go_to":
+            extra.add(normalise(near(shown)))
+        elif shown is not None and step.kind == "pick_up":
+            extra |= {normalise(have(shown)), _HAND_FULL}
+        elif step.kind in ("use", "put_down"):
+            extra.add(_HAND_EMPTY)
+        return step.add | frozenset(extra)
+
+    def plan(
+        self, state: Keys, goals: Sequence[str], *, budget: int = DEFAULT_NODE_BUDGET
+    ) -> SymbolicPlan | None:
+        """A plan making every goal true: weighted A* (f = g + 2·h, h = the largest
+        h_add of the goals times the cheapest step cost, 1), at most `budget` expansions.
+        None when no plan exists or the budget runs out."""
+        wanted = [normalise(g) for g in goals]
+        start = frozenset(state)
+        counter = itertools.count()
+
+        def h(s: Keys) -> float:
+            return max((self.relaxed_distance(s, g) for g in wanted), default=0.0)
+
+        h0 = h(start)
+        if h0 == float("inf"):
+            return None
+        frontier: list[tuple[float, int, float, Keys, tuple[str, ...]]] = [
+            (2 * h0, next(counter), 0.0, start, ())
+        ]
+        best: dict[Keys, float] = {start: 0.0}
+        expanded = 0
+        while frontier and expanded < budget:
+            _f, _n, g, s, steps = heapq.heappop(frontier)
+            if best.get(s, g) < g:
+                continue
+            if all(w in s for w in wanted):
+                return SymbolicPlan(steps, g, expanded)
+            expanded += 1
+            for name, nxt, c in self.successors(s):
+                total = g + c
+                if total >= best.get(nxt, float("inf")):
+                    continue
+                hn = h(nxt)
+                if hn == float("inf"):
+                    continue
+                best[nxt] = total
+                heapq.heappush(
+                    frontier, (total + 2 * hn, next(counter), total, nxt, (*steps, name))
+                )
+        return None
