@@ -37,6 +37,16 @@ def _add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON document")
 
 
+def _add_agent_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--agent",
+        choices=["network", "planner"],
+        default="network",
+        help="grid scenarios: the behaviour network (default) or the same-knowledge "
+        "planner agent (app/agent/planner_agent.py)",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="dbn", description="Dynamic behaviour network service and experiments."
@@ -52,6 +62,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="FILE.png",
         help="also draw energies over time above the selected behaviours (figures 4-20, 5-3)",
     )
+    _add_agent_argument(run)
     run.set_defaults(func=_cmd_run)
 
     sweep = sub.add_parser(
@@ -60,6 +71,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_scenario_arguments(sweep)
     sweep.add_argument("--seeds", type=int, default=50, help="number of seeds (default 50)")
     sweep.add_argument("--ticks", type=int, default=None, help="tick limit per run")
+    _add_agent_argument(sweep)
     sweep.set_defaults(func=_cmd_sweep)
 
     spread = sub.add_parser("spread", help="energies after N iterations, executing nothing")
@@ -99,7 +111,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         if args.strategy:
             spec = spec.model_copy(update={"strategy": Strategy(args.strategy)})
         seed = spec.seed if args.seed is None else args.seed
-        result = run_grid(spec, ticks=args.ticks, seed=seed)
+        result = run_grid(spec, ticks=args.ticks, seed=seed, agent_kind=args.agent)
     else:
         from app.scenarios.closed_world import run_closed_world
 
@@ -122,6 +134,9 @@ SWEEP_KEYS = (
     "ticks_p90",
     "ratio_to_optimal_median",
     "oscillations",
+    "failed_runs",
+    "motivation_order",
+    "agent",
 )
 
 
@@ -136,7 +151,13 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     if args.seeds < 1:
         raise ValueError("--seeds must be at least 1")
     first = 0 if args.seed is None else args.seed
-    result = sweep(spec, range(first, first + args.seeds), ticks=args.ticks, progress=sys.stderr)
+    result = sweep(
+        spec,
+        range(first, first + args.seeds),
+        ticks=args.ticks,
+        progress=sys.stderr,
+        agent_kind=args.agent,
+    )
     if args.json:
         _print_json({key: result[key] for key in SWEEP_KEYS})
         return 0
@@ -153,6 +174,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     )
     print(f"ratio to optimal: median {number(result['ratio_to_optimal_median'], 2)}")
     print(f"oscillations: {result['oscillations']}")
+    failed = result["failed_runs"]
+    print(f"failed runs: {failed['stuck']} stuck, {failed['progressing']} still progressing")
     return 0
 
 

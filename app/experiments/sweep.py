@@ -4,6 +4,11 @@ Each seed draws a new random object placement. A run succeeds when the scenario'
 objective goals are completed within the tick limit; runs stop as soon as they succeed.
 The summary reports the success rate, the ticks of the successful runs (median, 90th
 percentile), the median ratio to the omniscient optimum, and how many runs oscillated.
+Every failed run is classified (`failed_runs`): `stuck` (its stuck stretch,
+`app.experiments.stuck`, lasts to the tick limit) or `progressing` (some goal was still
+progressing in the last W ticks). `motivation_order` is the fraction of runs with at
+least one comparable pair of goals (`app.experiments.grid_run.motivation_order`) whose
+completion order follows motivation (null when no run has such a pair).
 A progress bar is written to standard error.
 """
 
@@ -13,7 +18,7 @@ import math
 import statistics
 import sys
 from collections.abc import Iterable
-from typing import Any, TextIO
+from typing import Any, Literal, TextIO
 
 from app.experiments.grid_run import run_grid
 from app.scenarios.schema import ScenarioSpec
@@ -45,12 +50,20 @@ def sweep(
     *,
     ticks: int | None = None,
     progress: TextIO | None = sys.stderr,
+    agent_kind: Literal["network", "planner"] = "network",
 ) -> dict[str, Any]:
     """Run `spec` once per seed; the summary document of `dbn sweep --json`."""
     seeds = list(seeds)
     runs: list[dict[str, Any]] = []
     for i, seed in enumerate(seeds, start=1):
-        result = run_grid(spec, ticks=ticks, seed=seed, stop="objective", record_ticks=False)
+        result = run_grid(
+            spec,
+            ticks=ticks,
+            seed=seed,
+            stop="objective",
+            record_ticks=False,
+            agent_kind=agent_kind,
+        )
         s = result["summary"]
         runs.append(
             {
@@ -60,11 +73,23 @@ def sweep(
                 "optimal_ticks": s["optimal_ticks"],
                 "ratio_to_optimal": s["ratio_to_optimal"],
                 "oscillation": s["oscillation"]["detected"],
+                "stuck": s["stuck"],
+                "failed_goals": s["failed_goals"],
+                "completed_goals": s["completed_goals"],
+                "motivation_order": s["motivation_order"]["follows"],
+                "classification": (
+                    "success"
+                    if s["objective_completed"]
+                    else "stuck"
+                    if s["stuck"]["until_end"]
+                    else "progressing"
+                ),
             }
         )
         if progress is not None:
             progress_bar(i, len(seeds), progress, spec.name)
     wins = [r for r in runs if r["success"]]
+    judged = [r for r in runs if r["motivation_order"] is not None]
     win_ticks = [float(r["ticks"]) for r in wins]
     ratios = [float(r["ratio_to_optimal"]) for r in wins if r["ratio_to_optimal"] is not None]
     return {
@@ -75,5 +100,13 @@ def sweep(
         "ticks_p90": percentile(win_ticks, 90),
         "ratio_to_optimal_median": statistics.median(ratios) if ratios else None,
         "oscillations": sum(1 for r in runs if r["oscillation"]),
+        "failed_runs": {
+            kind: sum(1 for r in runs if r["classification"] == kind)
+            for kind in ("stuck", "progressing")
+        },
+        "motivation_order": (
+            sum(1 for r in judged if r["motivation_order"]) / len(judged) if judged else None
+        ),
+        "agent": agent_kind,
         "per_seed": runs,
     }

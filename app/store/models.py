@@ -122,6 +122,10 @@ class GoalRow(Base):
             validate_strings=True,
         )
     )
+    reason: Mapped[str | None] = mapped_column(Text, nullable=True)
+    """Why it failed (null unless `failed`)."""
+    version: Mapped[int] = mapped_column(Integer, default=1, server_default="1")
+    """+1 on every change of the goal (the API's ETag / If-Match)."""
     created: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow)
     updated: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow, onupdate=utcnow)
 

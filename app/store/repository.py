@@ -25,6 +25,8 @@ class GoalRecord:
     motivation: float
     status: GoalStatus
     source_tag: str | None = None
+    reason: str | None = None
+    version: int = 1
 
 
 @dataclass(frozen=True)
@@ -188,17 +190,23 @@ def sync_goals(session: Session, *, run_id: int, goals: Iterable[GoalRecord]) ->
                 source_tag=goal.source_tag,
                 motivation=goal.motivation,
                 status=goal.status,
+                reason=goal.reason,
+                version=goal.version,
             )
             session.add(row)
             existing[goal.name] = row
-        elif (row.motivation, row.status, row.source_tag) != (
+        elif (row.motivation, row.status, row.source_tag, row.reason, row.version) != (
             goal.motivation,
             goal.status,
             goal.source_tag,
+            goal.reason,
+            goal.version,
         ):
             row.motivation = goal.motivation
             row.status = goal.status
             row.source_tag = goal.source_tag
+            row.reason = goal.reason
+            row.version = goal.version
             row.updated = utcnow()
     session.flush()
     return sorted(existing.values(), key=lambda row: row.id)

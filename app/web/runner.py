@@ -60,7 +60,7 @@ class AgentLike(Protocol):
 
     def tick(self) -> TickResultLike: ...
     def set_motivation(self, name: str, value: float) -> Any: ...
-    def approve(self, name: str) -> Any: ...
+    def approve(self, name: str, motivation: float | None = None) -> Any: ...
     def cancel(self, name: str) -> Any: ...
     def restart(self, name: str) -> Any: ...
     def goals(self) -> Any: ...
@@ -95,6 +95,14 @@ class DefaultAgentFactory:
 
         agent: AgentLike = Agent.restore(spec, snapshot)
         return agent
+
+
+class StaleGoalError(Exception):
+    """An If-Match version that is not the goal's current one; carries the current goal."""
+
+    def __init__(self, goal: dict[str, Any]) -> None:
+        super().__init__(f"goal {goal['name']!r} is at version {goal['version']}")
+        self.goal = goal
 
 
 class GoalNotFoundError(LookupError):
@@ -143,6 +151,8 @@ def goal_records(views: Any) -> list[repository.GoalRecord]:
                 motivation=float(view["motivation"]),
                 status=GoalStatus(view["status"]),
                 source_tag=_source(view),
+                reason=view.get("reason"),
+                version=int(view.get("version", 1)),
             )
         )
     return records
@@ -233,6 +243,8 @@ def goal_view(row: GoalRow) -> dict[str, Any]:
         "motivation": row.motivation,
         "status": row.status.value,
         "source": row.source_tag,
+        "reason": row.reason,
+        "version": row.version,
     }
 
 
@@ -632,7 +644,11 @@ class Runner:
     # --- goal commands (§3.4, §3.5, §5.1.3) --------------------------------------
 
     async def goal_command(
-        self, goal_id: int, command: str, motivation: float | None = None
+        self,
+        goal_id: int,
+        command: str,
+        motivation: float | None = None,
+        version: int | None = None,
     ) -> dict[str, Any]:
         """Apply `command` (motivation, approve, cancel, restart) to the goal with this id.
 
@@ -649,13 +665,15 @@ class Runner:
             name = next((r.name for r in self._goals.values() if r.id == goal_id), None)
             if name is None:
                 raise GoalNotFoundError(goal_id)
+            if version is not None and self._goals[name].version != version:
+                raise StaleGoalError(goal_view(self._goals[name]))
             agent = self.agent
             try:
                 if command == "motivation":
                     assert motivation is not None
                     agent.set_motivation(name, motivation)
                 elif command == "approve":
-                    agent.approve(name)
+                    agent.approve(name, motivation)
                 elif command == "cancel":
                     agent.cancel(name)
                 elif command == "restart":

@@ -26,12 +26,20 @@ class GoalOut(BaseModel):
     motivation: float
     status: GoalStatus
     source: str | None = Field(description="object whose wireless tag taught the goal")
+    reason: str | None = Field(None, description="why the goal failed (null unless failed)")
+    version: int = Field(1, description="+1 on every change; send it back as If-Match")
 
 
 class GoalUpdate(_Request):
     """A new motivation for a goal; above 0 brings a cancelled goal back (§3.5)."""
 
-    motivation: float = Field(ge=0, le=1, allow_inf_nan=False)
+    motivation: float = Field(ge=0, le=1, allow_inf_nan=False, strict=True)
+
+
+class GoalApprove(_Request):
+    """Optional body of an approval: the motivation the goal takes part with."""
+
+    motivation: float | None = Field(None, ge=0, le=1, allow_inf_nan=False, strict=True)
 
 
 class BehaviourOut(BaseModel):

@@ -160,6 +160,8 @@ class ScriptedAgent:
         return self.goals_[name]  # KeyError for an unknown goal, as the contract says
 
     def _user(self, name: str, change: str) -> None:
+        goal = self._goal(name)
+        goal["version"] = int(goal.get("version", 1)) + 1
         self.pending.append({"goal": name, "change": change, "origin": "user"})
 
     def set_motivation(self, name: str, value: float) -> None:
@@ -169,21 +171,26 @@ class ScriptedAgent:
             goal["status"] = "active"
         self._user(name, "changed")
 
-    def approve(self, name: str) -> None:
+    def approve(self, name: str, motivation: float | None = None) -> None:
         goal = self._goal(name)
         if goal["status"] != "new":
             raise ValueError(f"goal {name!r} is {goal['status']}, not new")
+        if motivation is not None:
+            goal["motivation"] = motivation
         goal["status"] = "active"
         self._user(name, "approved")
 
     def cancel(self, name: str) -> None:
-        self._goal(name)["status"] = "cancelled"
+        goal = self._goal(name)
+        if goal["status"] not in ("new", "active"):
+            raise ValueError(f"goal {name!r} is {goal['status']}, not new or active")
+        goal["status"] = "cancelled"
         self._user(name, "cancelled")
 
     def restart(self, name: str) -> None:
         goal = self._goal(name)
-        if goal["status"] != "completed":
-            raise ValueError(f"goal {name!r} is {goal['status']}, not completed")
+        if goal["status"] not in ("completed", "failed", "cancelled"):
+            raise ValueError(f"goal {name!r} is {goal['status']}, not completed/failed/cancelled")
         goal["status"] = "active"
         self._user(name, "restarted")
 

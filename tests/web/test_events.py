@@ -94,7 +94,15 @@ async def test_events_when_ticks_then_tick_goal_and_network_events_in_order(
     assert tick["learned"] == {"goals": ["Bake Cake"], "behaviours": ["Bake"]}
     goal = frames[4].data
     assert goal["change"] == "discovered"
-    assert set(goal["goal"]) == {"id", "name", "motivation", "status", "source"}
+    assert set(goal["goal"]) == {
+        "id",
+        "name",
+        "motivation",
+        "status",
+        "source",
+        "reason",
+        "version",
+    }
     assert (goal["goal"]["name"], goal["goal"]["source"]) == ("Bake Cake", "Kitchen")
 
 
@@ -153,7 +161,7 @@ async def test_events_when_two_clients_then_both_counted_and_both_see_goal_chang
             for events in (first, second):
                 frame = await events.until(lambda f: f.event == "goal")
                 assert frame.data["change"] == "changed"
-                assert frame.data["goal"] == {**cake, "motivation": 0.2}
+                assert frame.data["goal"] == {**cake, "motivation": 0.2, "version": cake["version"] + 1}
 
 
 async def test_events_when_goal_changed_by_a_person_then_one_goal_event_only(

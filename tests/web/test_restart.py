@@ -38,7 +38,7 @@ async def test_restart_when_service_restarted_then_learned_goals_motivations_and
         after = (await service.client.get(service.url("get_runner"))).json()
         assert (after["run_id"], after["tick"]) == (before["run_id"], 4)
         goals = await goals_by_name(service)
-        assert goals["Bake Cake"] == {**cake, "motivation": 0.3}
+        assert goals["Bake Cake"] == {**cake, "motivation": 0.3, "version": cake["version"] + 1}
         assert (
             await service.client.get(service.url("list_behaviours"))
         ).json() == behaviours_before
