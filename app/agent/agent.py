@@ -84,7 +84,7 @@ from app.engine.network import BehaviourNetwork, Decision
 from app.engine.vocabulary import GoalStatus
 from app.scenarios.build import behaviour_from_spec
 from app.scenarios.schema import ScenarioSpec
-from app.sim.grid import Cell
+from app.sim.grid import Cell, bfs_distances, neighbours4
 from app.sim.perception import UNEXPLORED, found, have, near
 from app.sim.world import Action, ActionType, GridWorld, State, StepResult
 
@@ -395,13 +395,24 @@ class Agent:
         if behaviours is None:
             behaviours = [r.behaviour for r in self.manager.behaviours.values()]
         names = self.object_names
-        cells = {names[i]: c for i, c in self.sim.memory.objects.items() if i in names}
+        memory = self.sim.memory
+        cells = {names[i]: c for i, c in memory.objects.items() if i in names}
+        passable = memory.passable()
+        reached: dict[Cell, dict[Cell, int]] = {}
+
+        def walk(a: Cell, b: Cell) -> int | None:
+            if a not in reached:
+                reached[a] = bfs_distances(a, lambda c: c == a or passable(c))
+            found_at = reached[a]
+            return min((found_at[n] for n in neighbours4(b) if n in found_at), default=None)
+
         return SymbolicModel(
             behaviours,
             names,
             cells=cells,
             never_findable=[names[i] for i in self.seen_objects if i in names],
             robot=self.sim.robot,
+            walk=walk,
         )
 
     def _see(self, sim: State) -> None:

@@ -19,15 +19,16 @@ about itself:
   target or a `T Found` precondition) and that was never seen, held or used up: what
   exploring is for. Its cost is `FIND_COST`.
 
-Costs are ticks: a `go_to` costs its estimated walk (Manhattan distance between the cells
-the robot remembers; `UNKNOWN_DISTANCE` when a cell is not known), every other step 1.
+Costs are ticks: a `go_to` costs its estimated walk (breadth-first over the robot's
+memory map between the cells where it remembers the objects, Manhattan distance when no
+path is known, `UNKNOWN_DISTANCE` when a cell is not known), every other step 1.
 """
 
 from __future__ import annotations
 
 import heapq
 import itertools
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
 from app.engine.model import Behaviour, normalise
@@ -89,13 +90,17 @@ class SymbolicModel:
         cells: Mapping[str, tuple[int, int]] | None = None,
         never_findable: Iterable[str] = (),
         robot: tuple[int, int] | None = None,
+        walk: Callable[[tuple[int, int], tuple[int, int]], int | None] | None = None,
     ) -> None:
         """`objects`: object id → name, the names the robot's senses know (its sensed
         vocabulary; an action may name its target by either);
         `cells`: object name → the cell where the robot remembers it; `never_findable`:
         names seen already (so exploring will not find them again); `robot`: the robot's
-        cell now (where the first walk starts)."""
+        cell now (where the first walk starts); `walk(a, b)`: the moves from cell a to a
+        cell next to b on the robot's memory map (None: no known path; Manhattan
+        distance when not given)."""
         self.robot = robot
+        self.walk = walk
         names = list(dict.fromkeys(objects.values()))
         self.ids = {normalise(i): normalise(n) for i, n in objects.items()}
         self.display = {normalise(n): n for n in names}
@@ -214,6 +219,17 @@ class SymbolicModel:
         result = frozenset(s)
         return result if result != state else None
 
+    def replay(self, state: Keys, steps: Sequence[str]) -> list[Keys]:
+        """The states after each step of a plan, from `state` (markers removed)."""
+        out: list[Keys] = []
+        for name in steps:
+            nxt = next((n for step, n, _c in self.successors(state) if step == name), None)
+            if nxt is None:
+                break
+            out.append(visible(nxt))
+            state = nxt
+        return out
+
     def _is_near(self, key: str) -> bool:
         return key.startswith("near ") and key in self.sensed
 
@@ -233,6 +249,10 @@ class SymbolicModel:
         start = self.cells.get(here) if here is not None else self.robot
         if end is None or start is None or "\x00found " + step.target in state:
             return float(UNKNOWN_DISTANCE)
+        if self.walk is not None:
+            moves = self.walk(start, end)
+            if moves is not None:
+                return float(max(1, moves - (1 if here is not None else 0)))
         return float(max(1, abs(end[0] - start[0]) + abs(end[1] - start[1]) - 1))
 
     # --- distance and search -----------------------------------------------------------
@@ -346,3 +366,8 @@ class SymbolicModel:
                     frontier, (total + 2 * hn, next(counter), total, nxt, (*steps, name))
                 )
         return None
+
+
+def visible(state: Keys) -> Keys:
+    """A search state without the planner's own markers (used up, found by exploring)."""
+    return frozenset(k for k in state if not k.startswith("\x00"))
