@@ -161,7 +161,11 @@ async def test_events_when_two_clients_then_both_counted_and_both_see_goal_chang
             for events in (first, second):
                 frame = await events.until(lambda f: f.event == "goal")
                 assert frame.data["change"] == "changed"
-                assert frame.data["goal"] == {**cake, "motivation": 0.2, "version": cake["version"] + 1}
+                assert frame.data["goal"] == {
+                    **cake,
+                    "motivation": 0.2,
+                    "version": cake["version"] + 1,
+                }
 
 
 async def test_events_when_goal_changed_by_a_person_then_one_goal_event_only(
