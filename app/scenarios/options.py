@@ -106,6 +106,25 @@ class OptionsSpec(BaseModel):
     completion_bonus: StrictFloat | None = Field(
         None, ge=0, allow_inf_nan=False, description="λ: bonus for the goal nearest completion"
     )
+    planning: StrictFloat | None = Field(
+        None,
+        ge=0,
+        allow_inf_nan=False,
+        description="w: hybrid look-ahead, w·γ·m'·2^(−k) to the k-th behaviour of each goal's "
+        "plan over known behaviours (app.agent.lookahead); 0 = the pure network",
+    )
+    stuck_window: StrictInt | None = Field(
+        None,
+        ge=1,
+        description="W: ticks without any goal progressing that make a run stuck "
+        "(default twice the map's longest shortest path, app.agent.progress)",
+    )
+    failure_window: StrictInt | None = Field(
+        None,
+        ge=0,
+        description="F: ticks without progress (while tried) before a goal fails "
+        "(default W; 0: goals never fail), table 3-1",
+    )
 
     @model_validator(mode="before")
     @classmethod

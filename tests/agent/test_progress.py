@@ -50,10 +50,10 @@ def test_tracker_when_distance_flat_and_tried_then_fails_after_f_ticks_and_retri
             message="",
             unknown=0,
         )
-        for name, reason in verdict.fail:
+        for _name, reason in verdict.fail:
             events.append((tick, "failed", reason))
             status = "failed"
-        for name, why in verdict.retry:
+        for _name, why in verdict.retry:
             events.append((tick, "retried", why))
             status = "active"
     # progress at tick 1 (first seen: learned); no record since: fails at 1 + F = 11;
