@@ -75,7 +75,7 @@ from app.agent.network_manager import (
     behaviour_data,
 )
 from app.agent.progress import GoalView, ProgressTracker, Verdict, stuck_window
-from app.agent.symbolic import Keys, SymbolicModel
+from app.agent.symbolic import FIND, Keys, SymbolicModel
 from app.agent.tags import TagRejection, WirelessTagManager
 from app.agent.world_spec import WorldSpec
 from app.engine.links import build_links
@@ -271,6 +271,7 @@ class Agent:
         self.seen_objects: set[str] = set()
         """Ids of every object the robot has ever seen (or held)."""
         self.plans: list[GoalPlan] = []
+        self.anchor: Cell | None = None
 
     @classmethod
     def from_scenario(
@@ -373,7 +374,11 @@ class Agent:
         state: WorldState,
         committed: list[str],
     ) -> Decision:
-        """The network's decision, with the look-ahead's bonus when `planning` > 0."""
+        """The network's decision, with the look-ahead's bonus when `planning` > 0.
+
+        With a plan, commitment keeps only the behaviours that are a plan's next step:
+        the plan is the intention (otherwise arriving next to the seedling commits the
+        robot to picking it up, the very trap the plan avoids)."""
         self.plans = []
         if self.planning > 0 and goals:
             model = self.model(behaviours)
@@ -384,10 +389,31 @@ class Agent:
                 [(g.name, g.condition, g.motivation) for g in goals if g.motivation > 0],
                 gamma=self.params.gamma,
                 explorers=explorers,
-                signature=(self.manager.signature(), frozenset(self.seen_objects)),
+                signature=self.knowledge(),
             )
             network.activation = add_bonus(network.activation, bonus)
+            firsts = {p.plan.steps[0] for p in self.plans if p.plan is not None and p.plan.steps}
+            if firsts:
+                nexts = {*(f for f in firsts if not f.startswith(FIND))}
+                if any(f.startswith(FIND) for f in firsts):
+                    nexts.update(explorers)
+                committed = [c for c in committed if c in nexts]
         return network.decide(state, committed=committed)
+
+    def knowledge(self) -> tuple[object, ...]:
+        """What a plan depends on besides the state: the network, the objects seen and
+        where the robot remembers them, the failed actions, and where the robot stood
+        when its current walk began (plans are cached on it, so a walk under way costs
+        no search and a new leg is planned from where the robot is)."""
+        if not self.intention.moving or self.anchor is None:
+            self.anchor = self.sim.robot
+        return (
+            self.manager.signature(),
+            frozenset(self.seen_objects),
+            frozenset(self.sim.memory.objects.items()),
+            self.failures,
+            self.anchor,
+        )
 
     def model(self, behaviours: list[Behaviour] | None = None) -> SymbolicModel:
         """The symbolic model of the known behaviours (all of them by default) as the

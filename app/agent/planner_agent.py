@@ -70,7 +70,7 @@ class PlannerAgent(Agent):
         last = self.intention
         if last.moving and last.behaviour in executable:
             return self._decision(last.behaviour, executable)
-        signature = (self.manager.signature(), frozenset(self.seen_objects), self.failures)
+        signature = self.knowledge()
         route = self.route
         if (
             route is not None

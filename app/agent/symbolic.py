@@ -257,7 +257,9 @@ class SymbolicModel:
 
     # --- distance and search -----------------------------------------------------------
 
-    def relaxed_distance(self, state: Keys, goal: str, *, optimistic: bool = True) -> float:
+    def relaxed_distance(
+        self, state: Keys, goal: str, *, optimistic: bool = True, additive: bool = True
+    ) -> float:
         """h_add(G): the additive delete-relaxation estimate of the number of steps still
         needed for `goal` (each step counted 1): c(p) = 0 for p true, else the least
         1 + Σ c(q), q ∈ pre(step), over the steps adding p; c(G) = c(goal key).
@@ -267,6 +269,8 @@ class SymbolicModel:
         before the behaviours doing so are known (they usually come on its own tag).
         Without it only known steps count and nothing is found: a finite value then means
         the goal is reachable with what the robot knows. Infinity when nothing reaches it.
+        `additive` False gives h_max instead (max instead of Σ: a lower bound on the steps,
+        which the planner's A* needs).
         """
         key = normalise(goal)
         cost: dict[str, float] = {p: 0.0 for p in state}
@@ -292,13 +296,14 @@ class SymbolicModel:
         while changed:
             changed = False
             for pre, adds in steps:
-                total = 1.0
+                total = 0.0
                 for p in pre:
                     c = cost.get(p)
                     if c is None:
                         break
-                    total += c
+                    total = total + c if additive else max(total, c)
                 else:
+                    total += 1.0
                     for p in adds:
                         if total < cost.get(p, float("inf")):
                             cost[p] = total
@@ -329,21 +334,22 @@ class SymbolicModel:
     def plan(
         self, state: Keys, goals: Sequence[str], *, budget: int = DEFAULT_NODE_BUDGET
     ) -> SymbolicPlan | None:
-        """A plan making every goal true: weighted A* (f = g + 2·h, h = the largest
-        h_add of the goals times the cheapest step cost, 1), at most `budget` expansions.
-        None when no plan exists or the budget runs out."""
+        """The cheapest plan (in estimated ticks) making every goal true: A* with
+        h = the largest h_max of the goals (steps cost at least one tick, so h is a lower
+        bound and the plan is the cheapest under the cost estimates), at most `budget`
+        expansions. None when no plan exists or the budget runs out."""
         wanted = [normalise(g) for g in goals]
         start = frozenset(state)
         counter = itertools.count()
 
         def h(s: Keys) -> float:
-            return max((self.relaxed_distance(s, g) for g in wanted), default=0.0)
+            return max((self.relaxed_distance(s, g, additive=False) for g in wanted), default=0.0)
 
         h0 = h(start)
         if h0 == float("inf"):
             return None
         frontier: list[tuple[float, int, float, Keys, tuple[str, ...]]] = [
-            (2 * h0, next(counter), 0.0, start, ())
+            (h0, next(counter), 0.0, start, ())
         ]
         best: dict[Keys, float] = {start: 0.0}
         expanded = 0
@@ -362,9 +368,7 @@ class SymbolicModel:
                 if hn == float("inf"):
                     continue
                 best[nxt] = total
-                heapq.heappush(
-                    frontier, (total + 2 * hn, next(counter), total, nxt, (*steps, name))
-                )
+                heapq.heappush(frontier, (total + hn, next(counter), total, nxt, (*steps, name)))
         return None
 
 
