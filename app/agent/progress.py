@@ -15,8 +15,9 @@ counted as one step); ∞ when no chain of known behaviours reaches it.
    new minimum (the `Explore` goal's progress is the map).
 
 **Failure.** A goal that takes part, has not progressed for F ticks and was *tried* in
-at least F/2 of them (a behaviour serving it was selected: effort without progress)
-becomes `failed`, with a reason; a goal that only waits for its turn never fails (two
+at least F/2 of them (a behaviour serving it was selected: effort without progress; a
+tick whose behaviour serves k goals taking part counts 1/k for each, so walking to the box
+that three goals need is no one goal's failure) becomes `failed`, with a reason; a goal that only waits for its turn never fails (two
 goals tried by turns in long walks, as in the alternation Go to Charger ↔ Go to Postbox,
 each get about half the ticks). A behaviour whose action fails
 `ACTION_RETRIES` times in a row fails the goals it serves. A failed goal leaves the
@@ -72,8 +73,9 @@ class GoalProgress:
     best: float = INF
     last: int = 0
     """The tick it last progressed (or started taking part)."""
-    effort: int = 0
-    """Ticks since `last` in which a behaviour serving it was selected."""
+    effort: float = 0.0
+    """Ticks since `last` in which a behaviour serving it was selected, each shared
+    equally among the goals taking part that the behaviour serves."""
     knowledge: tuple[int, int] = (0, 0)
     unknown: int | None = None
     failures: int = 0
@@ -100,7 +102,7 @@ class GoalProgress:
         return cls(
             best=INF if best is None else float(best),
             last=int(data["last"]),
-            effort=int(data["effort"]),
+            effort=float(data["effort"]),
             knowledge=(int(know[0]), int(know[1])),
             unknown=None if data["unknown"] is None else int(data["unknown"]),
             failures=int(data["failures"]),
@@ -169,6 +171,7 @@ class ProgressTracker:
         retry: list[tuple[str, str]] = []
         views = list(goals)
         failed_action = self._streak(selected, action_failed)
+        sharing = sum(1 for v in views if v.takes_part and selected in v.serving)
         for view in views:
             p = self.goals.setdefault(view.name, GoalProgress(last=tick, unknown=unknown))
             knowledge = (len(view.serving), view.found)
@@ -185,7 +188,7 @@ class ProgressTracker:
                     retry.append((view.name, f"back-off of {p.retry_at - p.last} ticks over"))
                 continue
             if not view.takes_part:
-                p.last, p.effort, p.best = tick, 0, view.distance
+                p.last, p.effort, p.best = tick, 0.0, view.distance
                 p.unknown = unknown
                 continue
             moved = learned or view.distance < p.best
@@ -198,9 +201,9 @@ class ProgressTracker:
                 p.best = view.distance
             if moved:
                 progressed.append(view.name)
-                p.last, p.effort = tick, 0
+                p.last, p.effort = tick, 0.0
             elif selected is not None and selected in view.serving:
-                p.effort += 1
+                p.effort += 1 / sharing
             if failed_action is not None and failed_action in view.serving:
                 fail.append(
                     (
@@ -227,7 +230,7 @@ class ProgressTracker:
             p.retry_at = tick + self.failure_window * 2 ** (p.failures - 1)
         for name, _why in retry:
             p = self.goals[name]
-            p.last, p.effort, p.best, p.retry_at = tick, 0, INF, None
+            p.last, p.effort, p.best, p.retry_at = tick, 0.0, INF, None
         return Verdict(tuple(progressed), tuple(fail), tuple(retry))
 
     def _streak(self, selected: str | None, failed: bool) -> str | None:
