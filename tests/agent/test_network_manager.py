@@ -118,3 +118,53 @@ def test_network_goals_when_completion_bonus_then_motivation_raised_by_progress(
     m.add_behaviour(Behaviour("Bake", ("Oven On", "Mix in Tin"), ("Baked",)), None)
     (goal,) = m.network_goals(WorldState(["Oven On"]), scale=2.0)
     assert goal.motivation == pytest.approx(0.5 * 2.0 * (1 + 0.5))
+
+
+def test_lifecycle_when_status_does_not_allow_then_value_error_and_nothing_changes() -> None:
+    m = manager(require_approval=True)
+    m.add_goal("Water", "Plant Watered", 1.0, source="plant")
+    with pytest.raises(ValueError, match="only completed, failed or cancelled"):
+        m.restart("Water")  # new: approval is not bypassed
+    assert m.goal("Water").status is GoalStatus.NEW
+    m.approve("Water", 0.4)
+    assert (m.goal("Water").status, m.goal("Water").motivation) == (GoalStatus.ACTIVE, 0.4)
+    with pytest.raises(ValueError, match="only completed, failed or cancelled"):
+        m.restart("Water")  # active
+    m.complete_achieved(WorldState(["Plant Watered"]))
+    with pytest.raises(ValueError, match="only new or active"):
+        m.cancel("Water")
+    assert m.goal("Water").status is GoalStatus.COMPLETED
+    assert m.restart("Water").status is GoalStatus.ACTIVE
+
+
+def test_fail_when_goal_fails_then_out_of_network_with_reason_and_retry_brings_it_back() -> None:
+    m = manager()
+    m.add_goal("Water", "Plant Watered", 1.0, source="plant")
+    assert m.in_network("Water Plant")
+    change = m.fail("Water", "no progress for 40 ticks (distance 3)")
+    assert (change.change, change.status) == (GoalChangeKind.FAILED, GoalStatus.FAILED)
+    assert change.as_dict()["reason"] == "no progress for 40 ticks (distance 3)"
+    assert m.goal("Water").info()["reason"] == "no progress for 40 ticks (distance 3)"
+    assert not m.in_network("Water Plant") and not m.in_network("Go to Water")
+    assert m.in_network("Shared")  # it also serves Explore
+    retried = m.retry("Water", "back-off of 40 ticks over")
+    assert (retried.change, retried.as_dict()["retry"]) == (
+        GoalChangeKind.RESTARTED,
+        "back-off of 40 ticks over",
+    )
+    assert m.goal("Water").reason is None and m.in_network("Water Plant")
+    m.fail("Water", "again")
+    assert m.restart("Water").status is GoalStatus.ACTIVE  # a person's retry
+
+
+def test_version_when_goal_changes_then_plus_one_each_time_and_kept_in_snapshot() -> None:
+    m = manager()
+    m.add_goal("Water", "Plant Watered", 1.0, source="plant")
+    start = m.goal("Water").version
+    m.set_motivation("Water", 0.5)
+    m.cancel("Water")
+    m.set_motivation("Water", 0.8)
+    assert m.goal("Water").version == start + 3
+    copy = BehaviourNetworkManager()
+    copy.load_data(m.to_data())
+    assert copy.goal("Water").version == start + 3

@@ -393,10 +393,11 @@ async def start_live_server() -> AsyncIterator[Callable[..., Any]]:
 
     @asynccontextmanager
     async def start(
-        settings: Settings, agents: ScriptedAgents | None = None
+        settings: Settings, agents: ScriptedAgents | None = None, *, real: bool = False
     ) -> AsyncIterator[LiveServer]:
+        """`real`: the real agent (`app.agent`) instead of the scripted one."""
         agents = agents or ScriptedAgents()
-        app = create_app(settings, agents=agents)
+        app = create_app(settings, agents=None if real else agents)
         sock = socket.create_server(("127.0.0.1", 0))
         port = sock.getsockname()[1]
         config = uvicorn.Config(
