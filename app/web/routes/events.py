@@ -17,10 +17,13 @@ Every event has an integer ``id`` and JSON ``data``. The events, by ``event`` na
     ``contributions`` are the largest energy contributions to the selected behaviour,
     as the agent reports them (why it has its energy).
 ``goal``
-    ``{change, goal: {id, name, motivation, status, source}}`` when a goal is
-    ``discovered``, ``approved``, ``changed`` (its motivation), ``completed``,
-    ``cancelled`` or ``restarted``; ``status`` is ``new``, ``active``, ``completed`` or
-    ``cancelled``; ``source`` is the object whose tag taught the goal, or null.
+    ``{change, goal: {id, name, motivation, status, source, reason, version}}`` when a
+    goal is ``discovered``, ``approved``, ``changed`` (its motivation), ``completed``,
+    ``cancelled``, ``failed`` (no progress, `app.agent.progress`; ``reason`` says why) or
+    ``restarted`` (by a person, or a failed goal retried by the robot); ``status`` is
+    ``new``, ``active``, ``completed``, ``cancelled`` or ``failed``; ``source`` is the
+    object whose tag taught the goal, or null; ``reason`` is null unless failed;
+    ``version`` is +1 on every change (If-Match).
 ``network``
     ``{nodes, links}`` as GET /api/network, when the network's structure changed.
 ``clients``
