@@ -17,9 +17,10 @@ counted as one step); ∞ when no chain of known behaviours reaches it.
 **Failure.** A goal that takes part, has not progressed for F ticks and was *tried* in
 at least F/2 of them (a behaviour serving it was selected: effort without progress; a
 tick whose behaviour serves k goals taking part counts 1/k for each, so walking to the box
-that three goals need is no one goal's failure) becomes `failed`, with a reason; a goal that only waits for its turn never fails (two
-goals tried by turns in long walks, as in the alternation Go to Charger ↔ Go to Postbox,
-each get about half the ticks). A behaviour whose action fails
+that three goals need is no one goal's failure) becomes `failed`, with a reason; a goal
+that only waits for its turn never fails (two goals tried by turns in long walks, as in
+the alternation Go to Charger ↔ Go to Postbox, each get about half the ticks). A
+behaviour whose action fails
 `ACTION_RETRIES` times in a row fails the goals it serves. A failed goal leaves the
 network with the behaviours serving only it (as a cancelled goal does), so the others
 proceed. It is **retried** (active again) as soon as something new is learned that serves
