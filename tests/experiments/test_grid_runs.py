@@ -112,8 +112,13 @@ def test_cli_when_sweep_with_json_then_summary_keys_and_progress_on_stderr(
         "ticks_p90",
         "ratio_to_optimal_median",
         "oscillations",
+        "failed_runs",
+        "motivation_order",
+        "agent",
     }
     assert document["runs"] == 2 and document["success_rate"] == 1.0
+    assert document["failed_runs"] == {"stuck": 0, "progressing": 0}
+    assert document["agent"] == "network"
     assert "2/2" in captured.err
 
 
