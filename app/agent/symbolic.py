@@ -353,6 +353,7 @@ class SymbolicModel:
         ]
         best: dict[Keys, float] = {start: 0.0}
         expanded = 0
+        walks = {step.name for step in self.steps if step.kind == "go_to"}
         while frontier and expanded < budget:
             _f, _n, g, s, steps = heapq.heappop(frontier)
             if best.get(s, g) < g:
@@ -360,7 +361,10 @@ class SymbolicModel:
             if all(w in s for w in wanted):
                 return SymbolicPlan(steps, g, expanded)
             expanded += 1
+            walked = bool(steps) and steps[-1] in walks
             for name, nxt, c in self.successors(s):
+                if walked and name in walks:
+                    continue  # two walks in a row: the first was for nothing
                 total = g + c
                 if total >= best.get(nxt, float("inf")):
                     continue

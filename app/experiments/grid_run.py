@@ -14,9 +14,10 @@ the order they first failed; `stuck` is `app.experiments.stuck`'s finding (oscil
 is one kind of stuck). `motivation_order` judges item 7 of issue 7 ("among goals whose
 behaviours are known and equally reachable, the most wanted is done first"): for every
 objective goal B completed at tick t and every objective goal A wanted more
-(m(A) > m(B)) such that both were reachable with what the robot knew (their distance
-finite without exploring) before t, the pair is in order when A was completed before
-B. It is `{"in_order", "pairs", "follows"}` (`follows`: every pair in order; null when
+(m(A) > m(B)) that was known together with B (A became reachable with what the robot
+knew, its distance finite without exploring, no later than B did, and B before t), the
+pair is in order when A was completed before B. A goal found only after the robot is
+already under way for a less wanted one does not count against the order. It is `{"in_order", "pairs", "follows"}` (`follows`: every pair in order; null when
 there is no pair). `agent` is `network` or `planner` (`--agent`).
 
 The run stops when every goal (the robot's `Explore` included) is completed, when the
@@ -194,7 +195,7 @@ def motivation_order(agent: Agent, completed_at: dict[str, int]) -> dict[str, An
         if b not in goals or b not in reachable or reachable[b] >= t:
             continue
         for a, r in reachable.items():
-            if a == b or goals[a].motivation <= goals[b].motivation or r >= t:
+            if a == b or goals[a].motivation <= goals[b].motivation or r > reachable[b]:
                 continue
             pairs += 1
             done = completed_at.get(a)
