@@ -39,7 +39,6 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from app.engine.model import normalise
 from app.sim.grid import GridMap, bfs_distances
 
 ACTION_RETRIES = 3
@@ -259,9 +258,3 @@ class ProgressTracker:
         self.goals = {n: GoalProgress.from_data(g) for n, g in dict(data["goals"]).items()}
         streak = data["streak"]
         self.streak = (streak[0], int(streak[1]))
-
-
-def found_names(condition_props: Iterable[str], found_keys: Iterable[str]) -> int:
-    """How many of `found_keys` (normalised `X Found`) occur among the propositions."""
-    props = {normalise(p) for p in condition_props}
-    return sum(1 for k in found_keys if k in props)

@@ -17,8 +17,9 @@ objective goal B completed at tick t and every objective goal A wanted more
 (m(A) > m(B)) that was known together with B (A became reachable with what the robot
 knew, its distance finite without exploring, no later than B did, and B before t), the
 pair is in order when A was completed before B. A goal found only after the robot is
-already under way for a less wanted one does not count against the order. It is `{"in_order", "pairs", "follows"}` (`follows`: every pair in order; null when
-there is no pair). `agent` is `network` or `planner` (`--agent`).
+already under way for a less wanted one does not count against the order. It is
+`{"in_order", "pairs", "follows"}` (`follows`: every pair in order; null when there is
+no pair). `agent` is `network` or `planner` (`--agent`).
 
 The run stops when every goal (the robot's `Explore` included) is completed, when the
 tick limit is reached, or, with ``stop="objective"``, as soon as the scenario's objective
