@@ -228,9 +228,11 @@ class ProgressTracker:
             p.failures += 1
             p.last = tick
             p.retry_at = tick + self.failure_window * 2 ** (p.failures - 1)
+        distances = {v.name: v.distance for v in views}
         for name, _why in retry:
             p = self.goals[name]
-            p.last, p.effort, p.best, p.retry_at = tick, 0.0, INF, None
+            # the record restarts from where the goal is now: being retried is no progress
+            p.last, p.effort, p.best, p.retry_at = tick, 0.0, distances[name], None
         return Verdict(tuple(progressed), tuple(fail), tuple(retry))
 
     def _streak(self, selected: str | None, failed: bool) -> str | None:

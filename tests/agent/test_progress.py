@@ -57,13 +57,13 @@ def test_tracker_when_distance_flat_and_tried_then_fails_after_f_ticks_and_retri
             events.append((tick, "retried", why))
             status = "active"
     # progress at tick 1 (first seen: learned); no record since: fails at 1 + F = 11;
-    # back-off F·2^0 = 10 -> retried at 21; progress at 22 (record restarts from ∞);
-    # fails at 32; back-off F·2^1 = 20 -> retried at 52
+    # back-off F·2^0 = 10 -> retried at 21 (the record restarts at d = 5, no progress);
+    # fails at 21 + F = 31; back-off F·2^1 = 20 -> retried at 51
     assert [(t, e) for t, e, _ in events] == [
         (11, "failed"),
         (21, "retried"),
-        (32, "failed"),
-        (52, "retried"),
+        (31, "failed"),
+        (51, "retried"),
     ]
     assert events[0][2] == "no progress for 10 ticks (distance 5)"
     assert events[1][2] == "back-off of 10 ticks over"
