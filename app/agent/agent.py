@@ -376,9 +376,11 @@ class Agent:
     ) -> Decision:
         """The network's decision, with the look-ahead's bonus when `planning` > 0.
 
-        With a plan, commitment keeps only the behaviours that are a plan's next step:
-        the plan is the intention (otherwise arriving next to the seedling commits the
-        robot to picking it up, the very trap the plan avoids)."""
+        With a plan, commitment keeps only the behaviours that are a plan's next step, and
+        a walk under way: the plan is the intention (otherwise arriving next to the
+        seedling commits the robot to picking it up, the very trap the plan avoids), but
+        a walk is not broken off because the plan changed while the map grew (that made
+        the robot turn back and forth on dbn-cake)."""
         self.plans = []
         if self.planning > 0 and goals:
             model = self.model(behaviours)
@@ -397,7 +399,8 @@ class Agent:
                 nexts = {*(f for f in firsts if not f.startswith(FIND))}
                 if any(f.startswith(FIND) for f in firsts):
                     nexts.update(explorers)
-                committed = [c for c in committed if c in nexts]
+                walking = self.intention.behaviour if self.intention.moving else None
+                committed = [c for c in committed if c in nexts or c == walking]
         return network.decide(state, committed=committed)
 
     def knowledge(self) -> tuple[object, ...]:

@@ -17,8 +17,8 @@ several plans keeps the largest. The energy is added to the activation the netwo
 the tick with, so it spreads along the links like any other input. Because the planner
 sees delete lists, it avoids ordering traps: picking up the one thing that feeds the goal
 directly, when the hand is then needed for something else first, is not on the plan.
-While a plan exists the commitment extension keeps only the plans' next steps (the agent,
-`Agent._decide`).
+While a plan exists the commitment extension keeps only the plans' next steps and a walk
+under way (the agent, `Agent._decide`).
 """
 
 from __future__ import annotations
