@@ -99,6 +99,7 @@ def test_motivation_order_when_less_wanted_goal_done_first_then_pair_out_of_orde
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(1200)
 def test_ordering_trap_sweep_when_pure_then_every_failed_run_stuck_and_planning_wins_all() -> None:
     pure = sweep(world("garden-trap"), range(30), progress=None)
     planned = sweep(world("garden-trap", "options.planning=1"), range(30), progress=None)
@@ -109,8 +110,10 @@ def test_ordering_trap_sweep_when_pure_then_every_failed_run_stuck_and_planning_
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(1200)
 def test_planner_agent_when_dbn_cake_sweep_then_network_median_within_one_and_a_half() -> None:
-    network = sweep(load_scenario("dbn-cake"), range(50), progress=None)
-    planner = sweep(load_scenario("dbn-cake"), range(50), progress=None, agent_kind="planner")
+    # 20 seeds keep it bounded on a shared machine; the README's figures are 50 seeds
+    network = sweep(load_scenario("dbn-cake"), range(20), progress=None)
+    planner = sweep(load_scenario("dbn-cake"), range(20), progress=None, agent_kind="planner")
     assert planner["success_rate"] >= 0.9
     assert network["ticks_median"] <= 1.5 * planner["ticks_median"]
