@@ -45,6 +45,16 @@ def _add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON document")
 
 
+def _add_agent_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--agent",
+        choices=["network", "planner"],
+        default="network",
+        help="grid scenarios: the behaviour network (default) or the same-knowledge "
+        "planner agent (app/agent/planner_agent.py)",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="dbn", description="Dynamic behaviour network service and experiments."
@@ -61,6 +71,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="FILE.png",
         help="also draw energies over time above the selected behaviours (figures 4-20, 5-3)",
     )
+    _add_agent_argument(run)
     run.set_defaults(func=_cmd_run)
 
     sweep = sub.add_parser(
@@ -81,6 +92,7 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_false",
         help="skip the omniscient planner (no optimal ticks, no ratios)",
     )
+    _add_agent_argument(sweep)
     sweep.set_defaults(func=_cmd_sweep)
 
     spread = sub.add_parser("spread", help="energies after N iterations, executing nothing")
@@ -156,7 +168,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         if args.strategy:
             spec = spec.model_copy(update={"strategy": Strategy(args.strategy)})
         seed = spec.seed if args.seed is None else args.seed
-        result = run_grid(spec, ticks=args.ticks, seed=seed)
+        result = run_grid(spec, ticks=args.ticks, seed=seed, agent_kind=args.agent)
     else:
         from app.scenarios.closed_world import run_closed_world
 
@@ -180,6 +192,9 @@ SWEEP_KEYS = (
     "ratio_to_optimal_median",
     "oscillations",
     "per_seed",
+    "failed_runs",
+    "motivation_order",
+    "agent",
 )
 
 
@@ -209,6 +224,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             progress=sys.stderr if show else None,
             workers=args.workers,
             optimum=args.optimum,
+            agent_kind=args.agent,
         )
     finally:
         app_log.setLevel(level)
@@ -228,6 +244,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     )
     print(f"ratio to optimal: median {number(result['ratio_to_optimal_median'], 2)}")
     print(f"oscillations: {result['oscillations']}")
+    failed = result["failed_runs"]
+    print(f"failed runs: {failed['stuck']} stuck, {failed['progressing']} still progressing")
     return 0
 
 

@@ -47,7 +47,14 @@ Options the agent reads from the scenario's `options` (the rest go to the engine
 - `completion_bonus` λ (`app.agent.network_manager`);
 - `motivation_scale` s (default 1): the network sees a goal's motivation as s·m, so people
   keep setting motivations from 0 to 1 (figure 3-6's percentages) while a scenario
-  keeps the goal strength its parameters were fitted with (γ·s·m per goal link).
+  keeps the goal strength its parameters were fitted with (γ·s·m per goal link);
+- `planning` w (default 0, the pure network): the hybrid look-ahead of
+  `app.agent.lookahead` adds w·γ·m'·2^(−k) to the k-th behaviour of each goal's plan;
+- `stuck_window` W (default from the map, `app.agent.progress.stuck_window`) and
+  `failure_window` F (default W; 0: goals never fail): progress, failed goals and their
+  retry (`app.agent.progress`). After the action, every goal's progress is judged; goals
+  that fail leave the network, failed goals that are retried come back (goal changes
+  `failed` and `restarted` with `retry`).
 """
 
 from __future__ import annotations
@@ -62,26 +69,39 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from app.agent.environment import EnvironmentManager
+from app.agent.lookahead import GoalPlan, Lookahead, add_bonus
 from app.agent.network_manager import (
     BehaviourNetworkManager,
     GoalChange,
     GoalChangeKind,
     behaviour_data,
 )
+from app.agent.progress import GoalView, ProgressTracker, Verdict, stuck_window
+from app.agent.symbolic import FIND, Keys, SymbolicModel
 from app.agent.tags import TagRejection, WirelessTagManager, source_words
 from app.agent.world_spec import WorldSpec
 from app.engine.links import build_links
-from app.engine.model import Behaviour, WorldState, normalise
+from app.engine.model import Behaviour, Goal, WorldState, normalise
 from app.engine.network import BehaviourNetwork, Decision
 from app.engine.vocabulary import GoalStatus
 from app.scenarios.build import behaviour_from_spec
 from app.scenarios.schema import ScenarioSpec
-from app.sim.grid import Cell
+from app.sim.grid import Cell, bfs_distances, neighbours4
+from app.sim.perception import UNEXPLORED, found, have, near
 from app.sim.world import Action, ActionType, GridWorld, State, StepResult
 
 log = logging.getLogger(__name__)
 
-AGENT_OPTIONS = frozenset({"completion_bonus", "motivation_scale", "relevance"})
+AGENT_OPTIONS = frozenset(
+    {
+        "completion_bonus",
+        "motivation_scale",
+        "relevance",
+        "planning",
+        "stuck_window",
+        "failure_window",
+    }
+)
 """Scenario options read by the agent and not passed to the engine."""
 SNAPSHOT_VERSION = 1
 RETRY_LIMIT = 3
@@ -157,6 +177,12 @@ class TickResult:
     held: str | None = None
     faults: tuple[dict[str, str], ...] = ()
     """Faults injected this tick (`app.sim.faults`): type and the behaviour or object."""
+    progressed: tuple[str, ...] = ()
+    """Goals that progressed this tick (`app.agent.progress`; completed ones included)."""
+    taking_part: tuple[str, ...] = ()
+    """Goals taking part after this tick."""
+    plan: tuple[str, ...] = ()
+    """The look-ahead's (or the planner agent's) plan for the most wanted goal."""
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready data."""
@@ -182,6 +208,9 @@ class TickResult:
             "iterations": self.iterations,
             "held": self.held,
             "faults": [dict(f) for f in self.faults],
+            "progressed": list(self.progressed),
+            "taking_part": list(self.taking_part),
+            "plan": list(self.plan),
         }
 
 
@@ -269,6 +298,19 @@ class Agent:
         """Failed actions in a row the intention has survived (`_remember`)."""
         self.hooks: list[Callable[[TickResult], None]] = []
         self._started: _TickStart | None = None
+        self.object_names = {o.id: o.name for o in self.sim.config.objects}
+        self.planning = float(options.get("planning", 0.0) or 0.0)
+        window = options.get("stuck_window")
+        self.window = int(window) if window else stuck_window(self.sim.grid, self.sim.config.robot)
+        failure = options.get("failure_window")
+        self.progress = ProgressTracker(
+            self.window, failure_window=None if failure is None else int(failure)
+        )
+        self.lookahead = Lookahead(self.planning)
+        self.seen_objects: set[str] = set()
+        """Ids of every object the robot has ever seen (or held)."""
+        self.plans: list[GoalPlan] = []
+        self.anchor: Cell | None = None
 
     @classmethod
     def from_scenario(
@@ -335,7 +377,7 @@ class Agent:
         refused = ""
         if choice is None:
             committed = self._committed(behaviours, state)
-            decision = network.decide(state, committed=committed)
+            decision = self._decide(network, behaviours, goals, state, committed)
             self.activation = dict(network.activation)
             self.energies = dict(decision.energies)
         else:
@@ -343,9 +385,20 @@ class Agent:
 
         result, action, message = self._act(decision)
         message = message or refused
+        self._see(result.state)
         after = self.env.world_state(result.state)
-        changes += self._record(self.manager.complete_achieved(after), "robot")
+        completed = self.manager.complete_achieved(after)
+        changes += self._record(completed, "robot")
         self._remember(decision, result, action)
+        failed = action is None and decision.selected is not None or not result.ok
+        verdict = self._judge(
+            after,
+            decision.selected,
+            failed and decision.selected is not None,
+            message or result.message,
+        )
+        changes += self._apply_verdict(verdict)
+        progressed = (*verdict.progressed, *(c.goal for c in completed))
 
         tick = TickResult(
             tick=now,
@@ -369,6 +422,9 @@ class Agent:
             iterations=decision.iterations,
             held=result.state.hand,
             faults=tuple(self.sim.faults.collect()),
+            progressed=progressed,
+            taking_part=tuple(n for n, g in self.manager.goals.items() if g.takes_part),
+            plan=next((p.plan.steps for p in self.plans if p.plan is not None), ()),
         )
         for hook in self.hooks:
             try:
@@ -376,6 +432,147 @@ class Agent:
             except Exception:  # a subscriber's failure must not stop the robot
                 log.exception("tick hook failed")
         return tick
+
+    def _decide(
+        self,
+        network: BehaviourNetwork,
+        behaviours: list[Behaviour],
+        goals: list[Goal],
+        state: WorldState,
+        committed: list[str],
+    ) -> Decision:
+        """The network's decision, with the look-ahead's bonus when `planning` > 0.
+
+        With a plan, commitment keeps only the behaviours that are a plan's next step, and
+        a walk under way: the plan is the intention (otherwise arriving next to the
+        seedling commits the robot to picking it up, the very trap the plan avoids), but
+        a walk is not broken off because the plan changed while the map grew (that made
+        the robot turn back and forth on dbn-cake)."""
+        self.plans = []
+        if self.planning > 0 and goals:
+            model = self.model(behaviours)
+            explorers = [b.name for b in behaviours if (b.action or {}).get("type") == "explore"]
+            bonus, self.plans = self.lookahead.bonuses(
+                model,
+                state.keys,
+                [(g.name, g.condition, g.motivation) for g in goals if g.motivation > 0],
+                gamma=self.params.gamma,
+                explorers=explorers,
+                signature=self.knowledge(),
+            )
+            network.activation = add_bonus(network.activation, bonus)
+            firsts = {p.plan.steps[0] for p in self.plans if p.plan is not None and p.plan.steps}
+            if firsts:
+                nexts = {*(f for f in firsts if not f.startswith(FIND))}
+                if any(f.startswith(FIND) for f in firsts):
+                    nexts.update(explorers)
+                walking = self.intention.behaviour if self.intention.moving else None
+                committed = [c for c in committed if c in nexts or c == walking]
+        return network.decide(state, committed=committed)
+
+    def knowledge(self) -> tuple[object, ...]:
+        """What a plan depends on besides the state: the network, the objects seen and
+        where the robot remembers them, the failed actions, and where the robot stood
+        when its current walk began (plans are cached on it, so a walk under way costs
+        no search and a new leg is planned from where the robot is)."""
+        if not self.intention.moving or self.anchor is None:
+            self.anchor = self.sim.robot
+        return (
+            self.manager.signature(),
+            frozenset(self.seen_objects),
+            frozenset(self.sim.memory.objects.items()),
+            self.failures,
+            self.anchor,
+        )
+
+    def model(self, behaviours: list[Behaviour] | None = None) -> SymbolicModel:
+        """The symbolic model of the known behaviours (all of them by default) as the
+        robot knows the world now: remembered cells, objects it has seen."""
+        if behaviours is None:
+            behaviours = [r.behaviour for r in self.manager.behaviours.values()]
+        names = self.object_names
+        memory = self.sim.memory
+        cells = {names[i]: c for i, c in memory.objects.items() if i in names}
+        passable = memory.passable()
+        reached: dict[Cell, dict[Cell, int]] = {}
+
+        def walk(a: Cell, b: Cell) -> int | None:
+            if a not in reached:
+                reached[a] = bfs_distances(a, lambda c: c == a or passable(c))
+            found_at = reached[a]
+            return min((found_at[n] for n in neighbours4(b) if n in found_at), default=None)
+
+        return SymbolicModel(
+            behaviours,
+            names,
+            cells=cells,
+            never_findable=[names[i] for i in self.seen_objects if i in names],
+            robot=self.sim.robot,
+            walk=walk,
+        )
+
+    def _see(self, sim: State) -> None:
+        self.seen_objects.update(obj for obj, _cell in sim.known)
+        if sim.hand is not None:
+            self.seen_objects.add(sim.hand)
+
+    def goal_views(self, state: WorldState) -> list[GoalView]:
+        """Every goal as the progress tracker judges it (`app.agent.progress`)."""
+        model = self.model()
+        serves = self.manager.serves()
+        keys: Keys = state.keys
+        blind = keys - {normalise(UNEXPLORED)}
+        seen = {self.object_names[i] for i in self.seen_objects if i in self.object_names}
+        views = []
+        for g in self.manager.goals.values():
+            serving = frozenset(b for b, served in serves.items() if g.name in served)
+            props: set[str] = set()
+            explores = False
+            for b in serving:
+                behaviour = self.manager.behaviours[b].behaviour
+                props |= behaviour.pre_keys | behaviour.add_keys | behaviour.delete_keys
+                explores = explores or (behaviour.action or {}).get("type") == "explore"
+            named = sum(
+                1
+                for n in seen
+                if {normalise(found(n)), normalise(near(n)), normalise(have(n))} & props
+            )
+            judged = g.takes_part or g.status is GoalStatus.FAILED
+            distance = model.relaxed_distance(keys, g.condition) if judged else float("inf")
+            reachable = judged and (
+                model.relaxed_distance(blind, g.condition, optimistic=False) < float("inf")
+            )
+            views.append(
+                GoalView(
+                    name=g.name,
+                    condition=g.condition,
+                    status=g.status.value,
+                    takes_part=g.takes_part,
+                    distance=distance,
+                    reachable=reachable,
+                    serving=serving,
+                    found=named,
+                    explores=explores,
+                )
+            )
+        return views
+
+    def _judge(
+        self, state: WorldState, selected: str | None, failed: bool, message: str
+    ) -> Verdict:
+        return self.progress.update(
+            self.tick_count,
+            self.goal_views(state),
+            selected=selected,
+            action_failed=failed,
+            message=message,
+            unknown=self.sim.memory.unknown,
+        )
+
+    def _apply_verdict(self, verdict: Verdict) -> list[dict[str, Any]]:
+        changes = [self.manager.fail(name, reason) for name, reason in verdict.fail]
+        changes += [self.manager.retry(name, why) for name, why in verdict.retry]
+        return self._record(changes, "robot")
 
     def _read_tags(
         self, sim: State, changes: list[dict[str, Any]]
@@ -577,8 +774,8 @@ class Agent:
         """Set a goal's motivation (finite, 0 to 1). KeyError: unknown goal; ValueError: value."""
         return self._user(self.manager.set_motivation(goal_name, value))
 
-    def approve(self, goal_name: str) -> dict[str, Any]:
-        return self._user(self.manager.approve(goal_name))
+    def approve(self, goal_name: str, motivation: float | None = None) -> dict[str, Any]:
+        return self._user(self.manager.approve(goal_name, motivation))
 
     def cancel(self, goal_name: str) -> dict[str, Any]:
         return self._user(self.manager.cancel(goal_name))
@@ -593,7 +790,7 @@ class Agent:
     def _restart(self, goal_name: str) -> GoalChange:
         """Restore the goal's object's initial propositions, put back the objects used for
         it (where they started; the robot remembers that place), make it active (§5.1.3)."""
-        record = self.manager.goal(goal_name)
+        record = self.manager.check_restart(goal_name)
         source = record.source
         if source is None:
             initial = list(self.spec.state)
@@ -760,6 +957,8 @@ class Agent:
             "signature": [list(part) for part in self.signature] if self.signature else None,
             "failures": self.failures,
             "retries": self.retries,
+            "progress": self.progress.to_data(),
+            "seen_objects": sorted(self.seen_objects),
         }
         json.dumps(data)  # fail here, not in the caller, if something is not JSON
         return data
@@ -799,4 +998,7 @@ class Agent:
         )
         agent.failures = int(snapshot["failures"])
         agent.retries = int(snapshot.get("retries", 0))
+        if "progress" in snapshot:
+            agent.progress.load_data(snapshot["progress"])
+        agent.seen_objects = set(snapshot.get("seen_objects", ()))
         return agent

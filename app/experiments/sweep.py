@@ -6,8 +6,13 @@ The summary reports the success rate, the ticks of the successful runs (median, 
 percentile), the median ratio to the omniscient optimum, how many runs oscillated, and
 `per_seed`: one run summary per seed (`seed`, `success`, `ticks`, `completed_goals` in
 completion order, `failed_goals`, `stuck`, `oscillation`, `faults`, `optimal_ticks`,
-`ratio_to_optimal`; `failed_goals` and `stuck` are the run summary's when it has them,
-else null).
+`ratio_to_optimal`, `motivation_order`, `classification`).
+Every failed run is classified (`failed_runs`): `stuck` (its stuck stretch,
+`app.experiments.stuck`, lasts to the tick limit) or `progressing` (some goal was still
+progressing in the last W ticks). `motivation_order` is the fraction of runs with at
+least one comparable pair of goals (`app.experiments.grid_run.motivation_order`) whose
+completion order follows motivation (null when no run has such a pair). `agent_kind`
+runs the behaviour network or the same-knowledge planner agent (`--agent`).
 
 Runs are independent and each is reproducible from scenario, seed and parameters, so
 `workers` > 1 runs them in a process pool with results identical seed by seed to a serial
@@ -22,7 +27,7 @@ import math
 import statistics
 from collections.abc import Iterable
 from concurrent.futures import ProcessPoolExecutor
-from typing import Any, TextIO
+from typing import Any, Literal, TextIO
 
 from app.experiments.grid_run import run_grid
 from app.scenarios.schema import ScenarioSpec
@@ -48,28 +53,49 @@ def progress_bar(done: int, total: int, stream: TextIO, label: str = "") -> None
     stream.flush()
 
 
+AgentKind = Literal["network", "planner"]
+
+
 def run_seed(
-    spec: ScenarioSpec, seed: int, ticks: int | None = None, optimum: bool = True
+    spec: ScenarioSpec,
+    seed: int,
+    ticks: int | None = None,
+    optimum: bool = True,
+    agent_kind: AgentKind = "network",
 ) -> dict[str, Any]:
     """One seed's run summary as `per_seed` keeps it (module docstring)."""
     s = run_grid(
-        spec, ticks=ticks, seed=seed, stop="objective", record_ticks=False, optimum=optimum
+        spec,
+        ticks=ticks,
+        seed=seed,
+        stop="objective",
+        record_ticks=False,
+        optimum=optimum,
+        agent_kind=agent_kind,
     )["summary"]
+    if s["objective_completed"]:
+        classification = "success"
+    else:
+        classification = "stuck" if s["stuck"]["until_end"] else "progressing"
     return {
         "seed": seed,
         "success": s["objective_completed"],
         "ticks": s["objective_tick"] if s["objective_completed"] else s["ticks"],
         "completed_goals": list(s["completed_goals"]),
-        "failed_goals": s.get("failed_goals"),
-        "stuck": s.get("stuck"),
+        "failed_goals": s["failed_goals"],
+        "stuck": s["stuck"],
         "oscillation": s["oscillation"],
         "faults": s["faults"],
         "optimal_ticks": s["optimal_ticks"],
         "ratio_to_optimal": s["ratio_to_optimal"],
+        "motivation_order": s["motivation_order"]["follows"],
+        "classification": classification,
     }
 
 
-def _run_seed_args(args: tuple[ScenarioSpec, int, int | None, bool]) -> dict[str, Any]:
+def _run_seed_args(
+    args: tuple[ScenarioSpec, int, int | None, bool, AgentKind],
+) -> dict[str, Any]:
     return run_seed(*args)
 
 
@@ -81,12 +107,13 @@ def sweep(
     progress: TextIO | None = None,
     workers: int = 1,
     optimum: bool = True,
+    agent_kind: AgentKind = "network",
 ) -> dict[str, Any]:
     """Run `spec` once per seed; the summary document of `dbn sweep --json`."""
     seeds = list(seeds)
     if workers < 1:
         raise ValueError("workers must be at least 1")
-    jobs = [(spec, seed, ticks, optimum) for seed in seeds]
+    jobs = [(spec, seed, ticks, optimum, agent_kind) for seed in seeds]
     runs: list[dict[str, Any]] = []
     if workers == 1 or len(seeds) < 2:
         for job in jobs:
@@ -100,6 +127,7 @@ def sweep(
                 if progress is not None:
                     progress_bar(len(runs), len(seeds), progress, spec.name)
     wins = [r for r in runs if r["success"]]
+    judged = [r for r in runs if r["motivation_order"] is not None]
     win_ticks = [float(r["ticks"]) for r in wins]
     ratios = [float(r["ratio_to_optimal"]) for r in wins if r["ratio_to_optimal"] is not None]
     return {
@@ -110,5 +138,13 @@ def sweep(
         "ticks_p90": percentile(win_ticks, 90),
         "ratio_to_optimal_median": statistics.median(ratios) if ratios else None,
         "oscillations": sum(1 for r in runs if r["oscillation"]["detected"]),
+        "failed_runs": {
+            kind: sum(1 for r in runs if r["classification"] == kind)
+            for kind in ("stuck", "progressing")
+        },
+        "motivation_order": (
+            sum(1 for r in judged if r["motivation_order"]) / len(judged) if judged else None
+        ),
+        "agent": agent_kind,
         "per_seed": runs,
     }

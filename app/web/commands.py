@@ -40,6 +40,14 @@ class CommandNotSavedError(RuntimeError):
     """The command was applied but could not be written to the store."""
 
 
+class StaleGoalError(Exception):
+    """An If-Match version that is not the goal's current one; carries the current goal."""
+
+    def __init__(self, goal: dict[str, Any]) -> None:
+        super().__init__(f"goal {goal['name']!r} is at version {goal['version']}")
+        self.goal = goal
+
+
 # --- runner commands ----------------------------------------------------------------
 
 
@@ -103,7 +111,7 @@ def apply_goal_command(agent: Any, command: str, name: str, motivation: float | 
             raise ValueError("a motivation command needs a motivation")
         agent.set_motivation(name, motivation)
     elif command == "approve":
-        agent.approve(name)
+        agent.approve(name, motivation)
     elif command == "cancel":
         agent.cancel(name)
     elif command == "restart":
@@ -113,11 +121,16 @@ def apply_goal_command(agent: Any, command: str, name: str, motivation: float | 
 
 
 async def goal_command(
-    runner: Runner, goal_id: int, command: str, motivation: float | None = None
+    runner: Runner,
+    goal_id: int,
+    command: str,
+    motivation: float | None = None,
+    version: int | None = None,
 ) -> dict[str, Any]:
     """Apply `command` (motivation, approve, cancel, restart) to the goal with this id.
 
-    Raises `GoalNotFoundError` for an id not in the current run, `ValueError` (from the
+    Raises `GoalNotFoundError` for an id not in the current run, `StaleGoalError` when
+    `version` (an If-Match) is not the goal's current version, `ValueError` (from the
     agent) for a command the goal's status does not allow and `CommandNotSavedError`
     when the store could not take it.
     """
@@ -126,6 +139,13 @@ async def goal_command(
         if name is None:
             raise GoalNotFoundError(goal_id)
         agent = runner.agent
+        if version is not None:
+            try:
+                current = _goal_record(agent, name)
+            except StopIteration:
+                raise GoalNotFoundError(goal_id) from None
+            if current.version != version:
+                raise StaleGoalError(_command_view(goal_id, current))
         try:
             apply_goal_command(agent, command, name, motivation)
         except KeyError:
@@ -139,17 +159,24 @@ async def goal_command(
         runner.snapshot_due = True  # the agent has it: the next tick's snapshot keeps it
         runner.record_error(f"writing a goal command: {type(error).__name__}: {error}")
         raise CommandNotSavedError(f"the {command} command could not be saved: {error}") from None
-    view = {
+    view = _command_view(goal_id, goal)
+    if record.run_id == runner.run_id:
+        runner.set_goal(view)
+        runner.publisher.goal_changed(GOAL_CHANGES[command], view)
+    return view
+
+
+def _command_view(goal_id: int, goal: GoalRecord) -> dict[str, Any]:
+    """The goal as the API shows it (`convert.goal_view`), from the agent's record."""
+    return {
         "id": goal_id,
         "name": goal.name,
         "motivation": goal.motivation,
         "status": goal.status.value,
         "source": goal.source_tag,
+        "reason": goal.reason,
+        "version": goal.version,
     }
-    if record.run_id == runner.run_id:
-        runner.set_goal(view)
-        runner.publisher.goal_changed(GOAL_CHANGES[command], view)
-    return view
 
 
 def _goal_record(agent: Any, name: str) -> GoalRecord:

@@ -67,6 +67,8 @@ def goal_records(views: Any) -> list[repository.GoalRecord]:
                 motivation=float(view["motivation"]),
                 status=GoalStatus(view["status"]),
                 source_tag=_source(view),
+                reason=view.get("reason"),
+                version=int(view.get("version", 1)),
             )
         )
     return records
@@ -157,6 +159,8 @@ def goal_view(row: GoalRow) -> dict[str, Any]:
         "motivation": row.motivation,
         "status": row.status.value,
         "source": row.source_tag,
+        "reason": row.reason,
+        "version": row.version,
     }
 
 

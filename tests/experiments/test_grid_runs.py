@@ -113,10 +113,15 @@ def test_cli_when_sweep_with_json_then_summary_keys_and_no_progress_off_a_termin
         "ratio_to_optimal_median",
         "oscillations",
         "per_seed",
+        "failed_runs",
+        "motivation_order",
+        "agent",
     }
     assert document["runs"] == 2 and document["success_rate"] == 1.0
     assert [r["seed"] for r in document["per_seed"]] == [0, 1]
-    assert captured.err == ""
+    assert document["failed_runs"] == {"stuck": 0, "progressing": 0}
+    assert document["agent"] == "network"
+    assert captured.err == ""  # no progress bar off a terminal
 
 
 @pytest.mark.slow

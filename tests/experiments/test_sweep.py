@@ -23,6 +23,8 @@ PER_SEED_KEYS = {
     "faults",
     "optimal_ticks",
     "ratio_to_optimal",
+    "motivation_order",
+    "classification",
 }
 
 
@@ -34,6 +36,8 @@ def test_sweep_when_run_then_one_run_summary_per_seed_goals_in_completion_order(
         assert run["success"] and run["completed_goals"]
         assert run["faults"] == {"action_failure": 0, "detection_failure": 0, "tag_failure": 0}
         assert run["oscillation"]["detected"] is False
+        assert isinstance(run["stuck"]["detected"], bool) and isinstance(run["failed_goals"], list)
+        assert run["classification"] == "success"
         assert run["ratio_to_optimal"] == pytest.approx(run["ticks"] / run["optimal_ticks"])
 
 

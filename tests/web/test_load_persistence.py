@@ -160,6 +160,7 @@ async def test_restart_when_killed_after_a_learning_tick_then_goal_ids_and_rows_
         behaviours = (await service.client.get(service.url("list_behaviours"))).json()
         status = (await service.client.get(service.url("get_runner"))).json()
     cake = next(g for g in goals if g["name"] == "Bake Cake")
-    assert after == [g if g["name"] != "Bake Cake" else {**cake, "motivation": 0.25} for g in goals]
+    changed = {**cake, "motivation": 0.25, "version": cake["version"] + 1}
+    assert after == [g if g["name"] != "Bake Cake" else changed for g in goals]
     assert [b["name"] for b in behaviours] == ["Move to Unexplored", "Bake"]
     assert status["tick"] == 4
