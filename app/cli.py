@@ -1,7 +1,7 @@
 """The `dbn` command line: run and inspect scenarios headless, print the schema.
 
-Subcommands: `run`, `spread`, `scenarios`, `schema`, `validate`, `network` (and, from the
-other parts of the service, `sweep` and `serve`). Each subcommand is a `_cmd_*` function taking the
+Subcommands: `run`, `sweep`, `tune`, `spread`, `scenarios`, `schema`, `validate`, `network`
+and `serve` (added by app.web.serve). Each subcommand is a `_cmd_*` function taking the
 parsed arguments and returning the exit status: 0, 1 for a bad input file (the message
 names the file and the JSON path), 2 for a usage error.
 """
@@ -45,6 +45,16 @@ def _add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON document")
 
 
+def _add_executor_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--executor",
+        default=None,
+        metavar="NAME",
+        help="where the runs execute: serial, processes[:N], dask://HOST:PORT (a running Dask "
+        "cluster) or dask+local[:N] (extra dask); same results as serial",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="dbn", description="Dynamic behaviour network service and experiments."
@@ -72,6 +82,7 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument(
         "--workers", type=int, default=1, help="runs in parallel processes (same results)"
     )
+    _add_executor_argument(sweep)
     sweep.add_argument(
         "--quiet", action="store_true", help="no progress bar and no warnings from the runs"
     )
@@ -82,6 +93,56 @@ def build_parser() -> argparse.ArgumentParser:
         help="skip the omniscient planner (no optimal ticks, no ratios)",
     )
     sweep.set_defaults(func=_cmd_sweep)
+
+    tune = sub.add_parser(
+        "tune", help="tune parameters and options with Optuna over seeded sweeps (extra tune)"
+    )
+    tune.add_argument("scenario", help="built-in scenario name or path to a scenario JSON file")
+    tune.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="fix a scenario field by dotted path for every trial (repeatable)",
+    )
+    tune.add_argument("--trials", type=int, default=20, help="trials to run here (default 20)")
+    tune.add_argument(
+        "--seeds", type=int, default=10, help="seeds 0..K-1 per trial, as dbn sweep (default 10)"
+    )
+    tune.add_argument("--ticks", type=int, default=None, help="tick limit per run")
+    tune.add_argument(
+        "--space",
+        action="append",
+        default=[],
+        metavar="KEY=SPEC",
+        help="a tuned field: a:b (float), a:b:log, a..b (int), x|y|z (JSON choices); "
+        "given entries replace the default space (phi, gamma, delta, theta, pi and options)",
+    )
+    tune.add_argument(
+        "--sampler", choices=["tpe", "random", "grid", "cmaes"], default="tpe", help="default tpe"
+    )
+    tune.add_argument("--seed", type=int, default=0, help="the sampler's seed (default 0)")
+    tune.add_argument(
+        "--storage",
+        default=None,
+        metavar="URL",
+        help="RDB storage shared by processes and machines, e.g. sqlite:///study.db "
+        "(default: in memory)",
+    )
+    tune.add_argument("--study", default=None, metavar="NAME", help="default tune-SCENARIO")
+    tune.add_argument(
+        "--workers", type=int, default=1, help="each trial's runs in parallel processes"
+    )
+    _add_executor_argument(tune)
+    tune.add_argument(
+        "--strategy", choices=[s.value for s in Strategy], default=None, help="spreading strategy"
+    )
+    tune.add_argument(
+        "--plot", default=None, metavar="FILE.png", help="also draw the optimisation history"
+    )
+    tune.add_argument("--json", action="store_true", help="print one JSON document")
+    tune.set_defaults(func=_cmd_tune)
 
     spread = sub.add_parser("spread", help="energies after N iterations, executing nothing")
     _add_scenario_arguments(spread)
@@ -184,6 +245,7 @@ SWEEP_KEYS = (
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
+    from app.experiments.executors import open_executor
     from app.experiments.sweep import sweep
 
     spec = _load(args)
@@ -202,14 +264,15 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     if args.quiet:  # the runs' warnings (rejected tags, failed actions) too
         app_log.setLevel(logging.ERROR)
     try:
-        result = sweep(
-            spec,
-            range(first, first + args.seeds),
-            ticks=args.ticks,
-            progress=sys.stderr if show else None,
-            workers=args.workers,
-            optimum=args.optimum,
-        )
+        with open_executor(args.executor, min(args.workers, args.seeds)) as executor:
+            result = sweep(
+                spec,
+                range(first, first + args.seeds),
+                ticks=args.ticks,
+                progress=sys.stderr if show else None,
+                optimum=args.optimum,
+                executor=executor,
+            )
     finally:
         app_log.setLevel(level)
     if args.json:
@@ -229,6 +292,91 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     print(f"ratio to optimal: median {number(result['ratio_to_optimal_median'], 2)}")
     print(f"oscillations: {result['oscillations']}")
     return 0
+
+
+def _cmd_tune(args: argparse.Namespace) -> int:
+    try:
+        import optuna
+    except ImportError:
+        raise ValueError("dbn tune needs the tune extra: pip install -e '.[tune]'") from None
+    from app.experiments import tuning
+    from app.experiments.executors import open_executor
+    from app.experiments.sweep import sweep
+
+    for name, value in (("--trials", args.trials), ("--seeds", args.seeds)):
+        if value < 1:
+            raise ValueError(f"{name} must be at least 1")
+    if args.workers < 1:
+        raise ValueError("--workers must be at least 1")
+    space = tuning.parse_space(args.space) if args.space else tuning.default_space()
+    base = _load(args)  # a bad file or --set fails here, before any trial
+    if base.world is None:
+        raise ValueError(f"tune needs a grid scenario; {base.name!r} has no world")
+    first = {k: d.choices[0] if d.kind == "categorical" else d.low for k, d in space.items()}
+    _load(args, tuning.best_set(first))  # so does a --space key the scenario cannot take
+    tick_limit = base.ticks if args.ticks is None else args.ticks
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    sampler = tuning.make_sampler(args.sampler, args.seed, space)
+    study = tuning.open_study(args.study or f"tune-{base.name}", args.storage, sampler)
+    app_log = logging.getLogger("app")
+    level = app_log.level
+    app_log.setLevel(logging.ERROR)  # thousands of runs: their warnings would drown the result
+
+    def objective(trial: Any) -> float:
+        values = tuning.suggest(trial, space)
+        spec = _load(args, tuning.best_set(values))
+        if args.strategy:
+            spec = spec.model_copy(update={"strategy": Strategy(args.strategy)})
+        result = sweep(spec, range(args.seeds), ticks=args.ticks, optimum=False, executor=pool)
+        trial.set_user_attr("success_rate", result["success_rate"])
+        trial.set_user_attr("ticks_median", result["ticks_median"])
+        return tuning.objective_value(result, args.seeds, tick_limit)
+
+    try:
+        with open_executor(args.executor, min(args.workers, args.seeds)) as pool:
+            study.optimize(objective, n_trials=args.trials)
+    finally:
+        app_log.setLevel(level)
+    document = tuning.summary(study, space, args.storage)
+    document["trials_run"] = args.trials
+    document["scenario"] = base.name
+    document["seeds"] = args.seeds
+    document["fixed"] = list(args.overrides)
+    if args.plot:
+        _plot_study(study, args.plot)
+    if args.json:
+        _print_json(document)
+        return 0
+    print(f"{base.name}: {document['trials']} trials in study {document['study']!r}")
+    if document["best_set"] is None:
+        print("no completed trial")
+        return 0
+    rate = document["best_success_rate"]
+    print(f"best: success rate {100 * rate:.1f} %, ticks median {document['best_ticks_median']}")
+    sets = " ".join(f"--set '{item}'" for item in [*args.overrides, *document["best_set"]])
+    print(f"reproduce: dbn sweep {args.scenario} --seeds {args.seeds} {sets}")
+    return 0
+
+
+def _plot_study(study: Any, path: str) -> None:
+    """Optuna's optimisation history (matplotlib backend, Agg) written to `path`."""
+    import warnings
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import optuna
+    from optuna.visualization.matplotlib import plot_optimization_history
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        axes = plot_optimization_history(study)
+    axes.set_ylabel("success rate − ticks median / (K·(L+1))")
+    figure: Any = axes.figure
+    figure.savefig(path, dpi=100, bbox_inches="tight")
+    import matplotlib.pyplot as plt
+
+    plt.close(figure)
 
 
 def _cmd_spread(args: argparse.Namespace) -> int:

@@ -9,9 +9,10 @@ completion order, `failed_goals`, `stuck`, `oscillation`, `faults`, `optimal_tic
 `ratio_to_optimal`; `failed_goals` and `stuck` are the run summary's when it has them,
 else null).
 
-Runs are independent and each is reproducible from scenario, seed and parameters, so
-`workers` > 1 runs them in a process pool with results identical seed by seed to a serial
-sweep. `optimum=False` skips the omniscient planner (`optimal_ticks` and the ratios are
+Runs are independent and each is reproducible from scenario, seed and parameters, so they
+go to one `concurrent.futures.Executor` (`app.experiments.executors`: in this process, a
+process pool of `workers`, or a Dask cluster) with results identical seed by seed to a
+serial sweep. `optimum=False` skips the omniscient planner (`optimal_ticks` and the ratios are
 then null). A progress bar goes to `progress` (the CLI passes standard error only when it
 is a terminal).
 """
@@ -21,9 +22,10 @@ from __future__ import annotations
 import math
 import statistics
 from collections.abc import Iterable
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Executor
 from typing import Any, TextIO
 
+from app.experiments.executors import open_executor
 from app.experiments.grid_run import run_grid
 from app.scenarios.schema import ScenarioSpec
 
@@ -69,10 +71,6 @@ def run_seed(
     }
 
 
-def _run_seed_args(args: tuple[ScenarioSpec, int, int | None, bool]) -> dict[str, Any]:
-    return run_seed(*args)
-
-
 def sweep(
     spec: ScenarioSpec,
     seeds: Iterable[int],
@@ -81,24 +79,25 @@ def sweep(
     progress: TextIO | None = None,
     workers: int = 1,
     optimum: bool = True,
+    executor: Executor | None = None,
 ) -> dict[str, Any]:
-    """Run `spec` once per seed; the summary document of `dbn sweep --json`."""
+    """Run `spec` once per seed; the summary document of `dbn sweep --json`.
+
+    The runs go to `executor` when given (it stays open), else to a serial or process-pool
+    one of `workers` opened for this sweep; the results are collected in seed order.
+    """
     seeds = list(seeds)
     if workers < 1:
         raise ValueError("workers must be at least 1")
-    jobs = [(spec, seed, ticks, optimum) for seed in seeds]
+    if executor is None:
+        with open_executor(None, max(1, min(workers, len(seeds)))) as own:
+            return sweep(spec, seeds, ticks=ticks, progress=progress, optimum=optimum, executor=own)
+    jobs = [executor.submit(run_seed, spec, seed, ticks, optimum) for seed in seeds]
     runs: list[dict[str, Any]] = []
-    if workers == 1 or len(seeds) < 2:
-        for job in jobs:
-            runs.append(_run_seed_args(job))
-            if progress is not None:
-                progress_bar(len(runs), len(seeds), progress, spec.name)
-    else:
-        with ProcessPoolExecutor(max_workers=min(workers, len(seeds))) as pool:
-            for run in pool.map(_run_seed_args, jobs):  # in seed order
-                runs.append(run)
-                if progress is not None:
-                    progress_bar(len(runs), len(seeds), progress, spec.name)
+    for job in jobs:
+        runs.append(job.result())
+        if progress is not None:
+            progress_bar(len(runs), len(seeds), progress, spec.name)
     wins = [r for r in runs if r["success"]]
     win_ticks = [float(r["ticks"]) for r in wins]
     ratios = [float(r["ratio_to_optimal"]) for r in wins if r["ratio_to_optimal"] is not None]
