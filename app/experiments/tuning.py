@@ -31,10 +31,13 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Iterable, Mapping
+import time
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from itertools import permutations
-from typing import Any, Literal
+from typing import Any, Literal, TypeVar
+
+T = TypeVar("T")
 
 Kind = Literal["float", "int", "categorical"]
 SAMPLERS = ("tpe", "random", "grid", "cmaes")
@@ -216,14 +219,31 @@ def open_study(name: str, storage: str | None, sampler: Any, *, create: bool = T
         engine_kwargs: dict[str, Any] = {}
         if storage.startswith("sqlite"):  # processes wait for each other's writes
             engine_kwargs = {"connect_args": {"timeout": 60}}
-        rdb = optuna.storages.RDBStorage(storage, engine_kwargs=engine_kwargs)
-    return optuna.create_study(
-        study_name=name,
-        storage=rdb,
-        sampler=sampler,
-        direction="maximize",
-        load_if_exists=create,
+        rdb = _retry(lambda: optuna.storages.RDBStorage(storage, engine_kwargs=engine_kwargs))
+    return _retry(
+        lambda: optuna.create_study(
+            study_name=name,
+            storage=rdb,
+            sampler=sampler,
+            direction="maximize",
+            load_if_exists=create,
+        )
     )
+
+
+def _retry(make: Callable[[], T], attempts: int = 5) -> T:
+    """`make()`, again after a short wait if a process starting at the same moment won the
+    race to create the storage's tables or the study (Optuna's schema set-up is not atomic)."""
+    from sqlalchemy.exc import SQLAlchemyError
+
+    for attempt in range(attempts):
+        try:
+            return make()
+        except SQLAlchemyError:
+            if attempt == attempts - 1:
+                raise
+            time.sleep(0.2 * (attempt + 1))
+    raise AssertionError("unreachable")
 
 
 def summary(study: Any, space: Mapping[str, Dimension], storage: str | None) -> dict[str, Any]:
