@@ -65,8 +65,10 @@ class Dimension:
         n = GRID_FLOAT_POINTS
         if self.log:
             a, b = math.log(self.low), math.log(self.high)
-            return [math.exp(a + (b - a) * i / (n - 1)) for i in range(n)]
-        return [self.low + (self.high - self.low) * i / (n - 1) for i in range(n)]
+            inner = [math.exp(a + (b - a) * i / (n - 1)) for i in range(1, n - 1)]
+        else:
+            inner = [self.low + (self.high - self.low) * i / (n - 1) for i in range(1, n - 1)]
+        return [self.low, *inner, self.high]  # the ends exact: Optuna checks the range
 
 
 def _json_or_text(text: str) -> Any:
@@ -210,7 +212,7 @@ def make_sampler(name: str, seed: int, space: Mapping[str, Dimension]) -> Any:
     raise ValueError(f"unknown sampler {name!r}; expected one of {', '.join(SAMPLERS)}")
 
 
-def open_study(name: str, storage: str | None, sampler: Any, *, create: bool = True) -> Any:
+def open_study(name: str, storage: str | None, sampler: Any) -> Any:
     """A maximising study, created or joined (several processes may share one RDB storage)."""
     import optuna
 
@@ -226,7 +228,7 @@ def open_study(name: str, storage: str | None, sampler: Any, *, create: bool = T
             storage=rdb,
             sampler=sampler,
             direction="maximize",
-            load_if_exists=create,
+            load_if_exists=True,
         )
     )
 
