@@ -60,3 +60,14 @@ def test_cli_sweep_when_unknown_executor_then_usage_error(
 
     assert main(["sweep", "dbn-multigoal", "--seeds", "1", "--executor", "threads"]) == 2
     assert "unknown executor" in capsys.readouterr().err
+
+
+def test_test_extra_when_installed_then_brings_dask_and_optuna_for_ci() -> None:
+    import tomllib
+    from pathlib import Path
+
+    project = tomllib.loads((Path(__file__).parents[2] / "pyproject.toml").read_text())["project"]
+    extras = project["optional-dependencies"]
+    assert any(d.startswith("distributed") for d in extras["dask"])
+    assert any(d.startswith("optuna") for d in extras["tune"])
+    assert any("dask" in d and "tune" in d for d in extras["test"] if d.startswith("dbn["))
