@@ -216,3 +216,15 @@ def test_cli_tune_when_two_processes_share_a_sqlite_storage_then_their_trials_ad
     done = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
     assert len(done) == 4
     assert all("success_rate" in t.user_attrs for t in done)
+
+
+def test_cli_tune_when_grid_sampler_and_process_pool_then_every_grid_point_tried(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    url = f"sqlite:///{tmp_path / 'grid.db'}"
+    args = ["tune", "dbn-multigoal", "--trials", "2", "--seeds", "2", "--workers", "2"]
+    args += ["--sampler", "grid", "--space", "params.max_iterations=50..51", "--json"]
+    tuned = _cli_json(capsys, *args, "--storage", url)
+    assert tuned["trials"] == 2 and tuned["best_params"]["params.max_iterations"] in (50, 51)
+    study = optuna.load_study(study_name="tune-dbn-multigoal", storage=url)
+    assert sorted(t.params["params.max_iterations"] for t in study.trials) == [50, 51]
