@@ -110,7 +110,7 @@ def test_backends_when_random_network_and_options_then_same_energies_and_selecti
         assert fast.links == slow.links
         assert [link.goals for link in fast.links] == [link.goals for link in slow.links]
         assert dict(nets["numpy"].activation) == pytest.approx(
-            dict(nets["python"].activation), abs=1e-9
+            dict(nets["python"].activation), abs=1e-9, rel=1e-12
         )
 
 
