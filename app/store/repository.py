@@ -137,6 +137,17 @@ def ticks_after(session: Session, *, run_id: int, after: int, limit: int) -> lis
     return list(session.scalars(query))
 
 
+def last_ticks(session: Session, *, run_id: int, count: int) -> list[TickRow]:
+    """The last `count` ticks of the run, in order (the newest `count`, oldest first)."""
+    query = (
+        select(TickRow)
+        .where(TickRow.run_id == run_id)
+        .order_by(TickRow.tick.desc())
+        .limit(count)
+    )
+    return list(reversed(list(session.scalars(query))))
+
+
 def iter_ticks(session: Session, *, run_id: int, batch: int = 1_000) -> Iterator[TickRow]:
     """Every tick of the run in order, read `batch` rows at a time."""
     after = -1

@@ -88,6 +88,16 @@ class HistoryItem(BaseModel):
     goal_changes: list[dict[str, Any]]
 
 
+class HistoryWindow(BaseModel):
+    """The last ticks as columns: one energy array per behaviour, aligned with `ticks`."""
+
+    ticks: list[int]
+    names: list[str]
+    selected: list[int | None]
+    energies: dict[str, list[float | None]]
+    goal_changes: list[dict[str, Any]]
+
+
 class TagOut(BaseModel):
     """A wireless tag read, accepted or rejected with its reason."""
 

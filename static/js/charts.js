@@ -2,41 +2,54 @@
 // tick (figures 4-20, 5-3, 5-11), from the tick history and then live, with the ticks
 // where goals were learned or changed marked by dashed lines (and listed below).
 //
+// Speed (issue 9, item 7): the history comes in one compact request (the last
+// MAX_TICKS ticks as columns, GET /api/history/window); points are stored as {x, y}
+// objects Chart.js reads without parsing (`parsing: false`), lines are decimated to
+// about one point per pixel (LTTB), nothing is animated, and live ticks are only
+// collected, the charts being redrawn at most every REDRAW_MS in an animation frame.
+// Markers are kept per (tick, goal, change), at most MAX_MARKERS of them, newest first
+// in the list; on the chart a label is drawn only where there is room for it.
+//
 // Chart.js draws on a canvas; names reach it as data and are never parsed as HTML. The
-// marker lines are a small plugin of this module. Only the latest MAX_TICKS ticks are
-// kept so a long run stays light. A snapshot of another run (a reset) or with a tick
-// number going backwards starts the charts again.
+// canvases have a text alternative: the summary table below them.
 
-import { api, clear, element, on, start, throttle } from "./live.js";
+import { api, clear, element, formatEnergy, on, start } from "./live.js";
 
 /* global Chart */
 
 const MAX_TICKS = 3000;
-const PAGE = 1000;
+const MAX_MARKERS = 200;
+const REDRAW_MS = 100;
+const SUMMARY_MS = 1000;
 const NONE = "(none)";
 const LABEL_CHARS = 36;
+const LABEL_GAP_PX = 70; // at most one marker label per this many pixels
 const Y_AXIS_PX = 150; // both charts' y axes get this width, so their ticks line up
 
 const markerList = document.getElementById("marker-list");
+const markerCount = document.getElementById("marker-count");
 const tickCount = document.getElementById("chart-ticks");
 const selectedBox = document.querySelector(".chart-selected");
+const summaryBody = document.getElementById("chart-summary-body");
+const summaryCaption = document.getElementById("chart-summary-caption");
 
 const colours = new Map(); // behaviour → colour
 const series = new Map(); // behaviour → dataset of the energy chart
-let selectedPoints = []; // {x: tick, y: name}
+const chosen = new Map(); // behaviour → dataset of the selected chart
 let ticks = []; // tick numbers shown, ascending
-let markers = new Map(); // tick → [text]
+let markers = new Map(); // "tick|goal|change" → {tick, text}
 let lastTick = null;
 let runId = null; // the run shown; another run (a reset) starts the charts again
 let loading = true;
 let buffered = [];
 
-/** A colour per behaviour, in order of appearance: hues a golden angle apart, two shades. */
+/** A colour per behaviour, in order of appearance: hues a golden angle apart, two shades
+ * dark enough to stand on white (contrast ≥ 3:1 for graphics, WCAG 1.4.11). */
 function colourOf(name) {
-  if (name === NONE) return "#95a5a6";
+  if (name === NONE) return "#6b7684";
   if (!colours.has(name)) {
     const i = colours.size;
-    colours.set(name, `hsl(${Math.round((i * 137.508 + 215) % 360)}, 68%, ${i % 2 ? 38 : 50}%)`);
+    colours.set(name, `hsl(${Math.round((i * 137.508 + 215) % 360)}, 70%, ${i % 2 ? 30 : 40}%)`);
   }
   return colours.get(name);
 }
@@ -50,27 +63,37 @@ const markerPlugin = {
   afterDatasetsDraw(chart) {
     const { ctx, chartArea, scales } = chart;
     if (!chartArea || !scales.x) return;
+    const visible = [];
+    for (const marker of markers.values()) {
+      const x = scales.x.getPixelForValue(marker.tick);
+      if (x >= chartArea.left && x <= chartArea.right) visible.push([x, marker]);
+    }
+    if (visible.length === 0) return;
+    visible.sort((a, b) => a[0] - b[0]);
     ctx.save();
-    ctx.strokeStyle = "rgba(192, 57, 43, 0.8)";
-    ctx.fillStyle = "rgba(192, 57, 43, 0.95)";
-    ctx.lineWidth = 1.5;
+    // Many markers thin out so they never hide the lines behind them.
+    const crowded = visible.length > chartArea.width / 8;
+    ctx.strokeStyle = crowded ? "rgba(160, 40, 30, 0.25)" : "rgba(160, 40, 30, 0.7)";
+    ctx.lineWidth = 1;
     ctx.setLineDash([5, 4]);
-    ctx.font = "11px system-ui, sans-serif";
-    ctx.textAlign = "left";
-    ctx.textBaseline = "top";
-    let row = 0;
-    for (const [tick, texts] of markers) {
-      const x = scales.x.getPixelForValue(tick);
-      if (!(x >= chartArea.left && x <= chartArea.right)) continue;
-      ctx.beginPath();
-      ctx.moveTo(x, chartArea.top);
-      ctx.lineTo(x, chartArea.bottom);
-      ctx.stroke();
-      if (chart.canvas.id === "energy-chart") {
-        // Labels on three staggered rows, shortened, so neighbours stay readable.
-        let text = texts.length > 1 ? `${texts[0]} (+${texts.length - 1})` : texts[0];
+    ctx.beginPath();
+    for (const [x] of visible) {
+      ctx.moveTo(Math.round(x) + 0.5, chartArea.top);
+      ctx.lineTo(Math.round(x) + 0.5, chartArea.bottom);
+    }
+    ctx.stroke();
+    if (chart.canvas.id === "energy-chart") {
+      ctx.fillStyle = "#8e2a1f";
+      ctx.font = "12px system-ui, sans-serif";
+      ctx.textBaseline = "top";
+      let lastLabelled = -Infinity;
+      let row = 0;
+      for (const [x, marker] of visible) {
+        if (x - lastLabelled < LABEL_GAP_PX) continue;
+        lastLabelled = x;
+        let text = marker.text;
         if (text.length > LABEL_CHARS) text = `${text.slice(0, LABEL_CHARS - 1)}…`;
-        const top = chartArea.top + 2 + 13 * (row % 3);
+        const top = chartArea.top + 2 + 14 * (row % 3);
         const fits = x + 3 + ctx.measureText(text).width <= chartArea.right;
         ctx.textAlign = fits ? "left" : "right";
         ctx.fillText(text, fits ? x + 3 : x - 3, top);
@@ -85,8 +108,11 @@ const common = {
   animation: false,
   responsive: true,
   maintainAspectRatio: false,
+  parsing: false,
   normalized: true,
-  interaction: { mode: "nearest", intersect: false },
+  spanGaps: false,
+  interaction: { mode: "nearest", intersect: false, axis: "x" },
+  events: ["click"],
 };
 
 const energyChart = new Chart(document.getElementById("energy-chart"), {
@@ -94,137 +120,152 @@ const energyChart = new Chart(document.getElementById("energy-chart"), {
   data: { datasets: [] },
   options: {
     ...common,
-    elements: { point: { radius: 0 }, line: { borderWidth: 1.6, tension: 0 } },
+    elements: { point: { radius: 0, hitRadius: 0 }, line: { borderWidth: 1.5, tension: 0 } },
     scales: {
-      x: { type: "linear", title: { display: true, text: "tick" }, ticks: { precision: 0 } },
-      y: { title: { display: true, text: "energy" }, afterFit: fixedWidth },
+      x: { type: "linear", title: { display: true, text: "tick" }, ticks: { precision: 0, color: "#3d4654" } },
+      y: { title: { display: true, text: "energy" }, afterFit: fixedWidth, ticks: { color: "#3d4654" } },
     },
-    plugins: { legend: { position: "bottom", labels: { boxWidth: 14, boxHeight: 8 } } },
+    plugins: {
+      decimation: { enabled: true, algorithm: "min-max" },
+      legend: { position: "bottom", labels: { boxWidth: 14, boxHeight: 8, color: "#1d2430" } },
+      tooltip: { enabled: false },
+    },
   },
   plugins: [markerPlugin],
 });
 
+const selectedLabels = [];
+
 const selectedChart = new Chart(document.getElementById("selected-chart"), {
   type: "scatter",
-  data: {
-    datasets: [{
-      label: "selected behaviour",
-      data: selectedPoints,
-      pointRadius: 3,
-      pointBackgroundColor: (c) => colourOf(c.raw ? c.raw.y : NONE),
-      pointBorderWidth: 0,
-    }],
-  },
+  data: { datasets: [] },
   options: {
     ...common,
+    elements: { point: { radius: 2.5, borderWidth: 0, hitRadius: 0 } },
     scales: {
-      x: { type: "linear", title: { display: true, text: "tick" }, ticks: { precision: 0 } },
+      x: { type: "linear", title: { display: true, text: "tick" }, ticks: { precision: 0, color: "#3d4654" } },
       y: {
-        type: "category",
-        labels: [],
-        offset: true,
+        type: "linear",
+        min: -0.5,
+        max: 0.5,
+        reverse: true,
         title: { display: true, text: "selected" },
         afterFit: fixedWidth,
+        ticks: {
+          stepSize: 1,
+          autoSkip: false,
+          color: "#3d4654",
+          callback: (value) => (Number.isInteger(value) ? selectedLabels[value] ?? "" : ""),
+        },
       },
     },
-    plugins: { legend: { display: false } },
+    plugins: { legend: { display: false }, tooltip: { enabled: false } },
   },
   plugins: [markerPlugin],
 });
 window.dbnCharts = {
   energy: energyChart,
   selected: selectedChart,
-  markers: () => [...markers.entries()].map(([tick, texts]) => ({ tick, texts: [...texts] })),
+  markers: () => [...markers.values()].map((m) => ({ tick: m.tick, text: m.text })),
 };
 
 function datasetFor(name) {
   let dataset = series.get(name);
   if (!dataset) {
     const colour = colourOf(name);
-    dataset = { label: name, data: [], borderColor: colour, backgroundColor: colour, spanGaps: false };
+    dataset = { label: name, data: [], borderColor: colour, backgroundColor: colour, indexAxis: "x" };
     series.set(name, dataset);
     energyChart.data.datasets.push(dataset);
   }
   return dataset;
 }
 
-function describeLearned(learned) {
-  if (!learned) return [];
-  if (typeof learned === "string") return [learned];
-  if (Array.isArray(learned)) {
-    return learned.map((item) => (typeof item === "string" ? item : item && (item.name ?? item.tag ?? JSON.stringify(item))));
+function chosenFor(name) {
+  let dataset = chosen.get(name);
+  if (!dataset) {
+    const colour = colourOf(name);
+    selectedLabels.push(name);
+    dataset = { label: name, data: [], backgroundColor: colour, row: selectedLabels.length - 1 };
+    chosen.set(name, dataset);
+    selectedChart.data.datasets.push(dataset);
+    selectedChart.options.scales.y.max = selectedLabels.length - 0.5;
+    selectedBox.style.height = `${Math.max(200, selectedLabels.length * 24 + 70)}px`;
   }
-  if (typeof learned === "object") {
-    const parts = [];
-    for (const [key, value] of Object.entries(learned)) {
-      const names = Array.isArray(value) ? value.map((v) => (typeof v === "string" ? v : v && v.name)) : [];
-      if (names.length) parts.push(`${key}: ${names.join(", ")}`);
-    }
-    return parts;
-  }
-  return [];
+  return dataset;
 }
 
-function addMarker(tick, text) {
+function listMarker(marker) {
+  const li = element("li", { text: `tick ${marker.tick}: ${marker.text}`, attrs: { "data-tick": marker.tick } });
+  markerList.prepend(li);
+  while (markerList.children.length > MAX_MARKERS) markerList.lastElementChild.remove();
+}
+
+function addMarker(tick, goal, change, text) {
   if (typeof tick !== "number" || !text) return;
-  if (!markers.has(tick)) markers.set(tick, []);
-  markers.get(tick).push(text);
-  const li = element("li", { text: `tick ${tick}: ${text}`, attrs: { "data-tick": tick } });
-  markerList.append(li);
-  li.scrollIntoView({ block: "nearest" });
+  const key = `${tick}|${goal}|${change}`;
+  if (markers.has(key)) return;
+  const marker = { tick, text };
+  markers.set(key, marker);
+  if (markers.size > MAX_MARKERS) markers.delete(markers.keys().next().value);
+  listMarker(marker);
 }
 
 function dropOldest() {
-  while (ticks.length > MAX_TICKS) {
-    const oldest = ticks.shift();
-    for (const dataset of series.values()) {
-      while (dataset.data.length && dataset.data[0].x <= oldest) dataset.data.shift();
-    }
-    while (selectedPoints.length && selectedPoints[0].x <= oldest) selectedPoints.shift();
-  }
+  const excess = ticks.length - MAX_TICKS;
+  if (excess <= 0) return;
+  const oldest = ticks[excess - 1];
+  ticks = ticks.slice(excess);
+  const keep = (data) => {
+    let i = 0;
+    while (i < data.length && data[i].x <= oldest) i += 1;
+    if (i > 0) data.splice(0, i);
+  };
+  for (const dataset of series.values()) keep(dataset.data);
+  for (const dataset of chosen.values()) keep(dataset.data);
 }
 
-function ensureLabel(name) {
-  const labels = selectedChart.options.scales.y.labels;
-  if (!labels.includes(name)) {
-    labels.push(name);
-    selectedBox.style.height = `${Math.max(200, labels.length * 24 + 70)}px`;
-  }
-}
-
-/** Add one tick record ({tick, selected, energies, learned}) to both charts. */
-function addTick(record) {
-  const tick = Number(record.tick);
+/** Add one tick (number, selected name, {behaviour: energy}) to both charts. */
+function addTick(tick, selected, energies) {
   if (!Number.isFinite(tick)) return;
   // Ticks already shown (a live tick that the history also had) are skipped; a reset
   // is noticed by the snapshot the service sends after it (another run_id).
   if (lastTick !== null && tick <= lastTick) return;
   lastTick = tick;
   ticks.push(tick);
-  const energies = record.energies || {};
-  for (const [name, energy] of Object.entries(energies)) datasetFor(name).data.push({ x: tick, y: energy });
+  for (const name in energies) {
+    const value = energies[name];
+    datasetFor(name).data.push({ x: tick, y: value === null ? NaN : value });
+  }
   for (const [name, dataset] of series) {
-    if (!(name in energies) && dataset.data.length && dataset.data[dataset.data.length - 1].y !== null) {
-      dataset.data.push({ x: tick, y: null });
+    if (!(name in energies)) {
+      const data = dataset.data;
+      if (data.length && !Number.isNaN(data[data.length - 1].y)) data.push({ x: tick, y: NaN });
     }
   }
-  const selected = record.selected ?? NONE;
-  colourOf(selected);
-  ensureLabel(selected);
-  selectedPoints.push({ x: tick, y: selected });
-  for (const text of describeLearned(record.learned)) addMarker(tick, `learned ${text}`);
-  if (Array.isArray(record.goal_changes)) {
-    // History records carry the tick's goal changes; live ticks bring them as goal events.
-    // A change a person made between two ticks names the tick it followed.
-    for (const change of record.goal_changes) {
-      const at = change && Number.isFinite(Number(change.tick)) ? Number(change.tick) : tick;
-      addMarker(at, describeChange(change));
-    }
-  }
-  dropOldest();
+  const name = selected ?? NONE;
+  const dataset = chosenFor(name);
+  dataset.data.push({ x: tick, y: dataset.row });
 }
 
-const redraw = throttle(() => {
+function describeChange(change) {
+  const name = typeof change.goal === "object" && change.goal ? change.goal.name : change.goal;
+  const motivation = typeof change.motivation === "number" ? ` (motivation ${Math.round(change.motivation * 100)}%)` : "";
+  return `${name ?? "goal"} ${change.change ?? "changed"}${motivation}`;
+}
+
+function addChange(change, tick) {
+  if (!change || typeof change !== "object") return;
+  const name = typeof change.goal === "object" && change.goal ? change.goal.name : change.goal;
+  addMarker(tick, name, change.change, describeChange(change));
+}
+
+let redrawTimer = null;
+let lastRedraw = 0;
+
+function redrawNow() {
+  redrawTimer = null;
+  lastRedraw = performance.now();
+  dropOldest();
   // Both charts show the same ticks, one above the other.
   for (const chart of [energyChart, selectedChart]) {
     chart.options.scales.x.min = ticks.length ? ticks[0] : undefined;
@@ -233,71 +274,113 @@ const redraw = throttle(() => {
   energyChart.update("none");
   selectedChart.update("none");
   tickCount.textContent = String(ticks.length);
+  markerCount.textContent = String(markers.size);
   document.body.dataset.chartTicks = String(ticks.length);
   document.body.dataset.lastTick = lastTick === null ? "" : String(lastTick);
-}, 200);
+  summarySoon();
+}
+
+/** Redraw in an animation frame, at most once per REDRAW_MS, with all ticks since. */
+function redraw() {
+  if (redrawTimer !== null) return;
+  const wait = Math.max(0, REDRAW_MS - (performance.now() - lastRedraw));
+  redrawTimer = window.setTimeout(() => window.requestAnimationFrame(redrawNow), wait);
+}
+
+let summaryTimer = null;
+
+function summarySoon() {
+  if (summaryTimer !== null) return;
+  summaryTimer = window.setTimeout(showSummary, SUMMARY_MS);
+}
+
+/** The charts as text: per behaviour its latest, lowest and highest energy in the window
+ * and how many of its ticks it was selected. */
+function showSummary() {
+  summaryTimer = null;
+  const first = ticks.length ? ticks[0] : null;
+  summaryCaption.textContent = ticks.length
+    ? `Ticks ${first} to ${lastTick} (${ticks.length} ticks), one row per behaviour.`
+    : "No ticks yet.";
+  const rows = [];
+  for (const [name, dataset] of series) {
+    let min = Infinity;
+    let max = -Infinity;
+    let latest = NaN;
+    for (const p of dataset.data) {
+      if (Number.isNaN(p.y)) continue;
+      if (p.y < min) min = p.y;
+      if (p.y > max) max = p.y;
+    }
+    const tail = dataset.data[dataset.data.length - 1];
+    if (tail && tail.x === lastTick) latest = tail.y;
+    const times = chosen.has(name) ? chosen.get(name).data.length : 0;
+    rows.push([name, latest, min, max, times]);
+  }
+  rows.sort((a, b) => b[4] - a[4]);
+  clear(summaryBody);
+  for (const [name, latest, min, max, times] of rows) {
+    const tr = element("tr");
+    tr.append(element("th", { text: name, attrs: { scope: "row" } }));
+    for (const value of [latest, min, max]) tr.append(element("td", { text: formatEnergy(Number.isFinite(value) ? value : NaN), className: "num" }));
+    tr.append(element("td", { text: times, className: "num" }));
+    summaryBody.append(tr);
+  }
+}
 
 function restart() {
   series.clear();
+  chosen.clear();
   colours.clear();
+  selectedLabels.length = 0;
   energyChart.data.datasets = [];
-  selectedPoints = [];
-  selectedChart.data.datasets[0].data = selectedPoints;
-  selectedChart.options.scales.y.labels = [];
+  selectedChart.data.datasets = [];
   ticks = [];
   markers = new Map();
   clear(markerList);
   lastTick = null;
 }
 
-function describeChange(change) {
-  if (!change || typeof change !== "object") return String(change);
-  const name = typeof change.goal === "object" && change.goal ? change.goal.name : change.goal;
-  const motivation = typeof change.motivation === "number" ? ` (motivation ${Math.round(change.motivation * 100)}%)` : "";
-  return `${name ?? "goal"} ${change.change ?? "changed"}${motivation}`;
-}
-
 function goalText(data) {
   const goal = data.goal || {};
-  const name = goal.name ?? `goal ${goal.id}`;
-  const change = data.change || "changed";
-  const motivation = typeof goal.motivation === "number" ? ` (motivation ${Math.round(goal.motivation * 100)}%)` : "";
-  return `${name} ${change}${motivation}`;
+  return describeChange({ goal: goal.name ?? `goal ${goal.id}`, change: data.change, motivation: goal.motivation });
 }
 
+/** Load the last MAX_TICKS ticks in one request (columns, GET /api/history/window). */
 async function loadHistory() {
   loading = true;
   buffered = [];
   try {
-    const runner = await api("/api/runner");
+    const [runner, window_] = await Promise.all([api("/api/runner"), api(`/api/history/window?last=${MAX_TICKS}`)]);
     if (runner && runner.run_id !== undefined) runId = runner.run_id;
-    let after = Math.max(-1, (Number(runner && runner.tick) || 0) - MAX_TICKS);
-    for (;;) {
-      const page = await api(`/api/history?after=${after}&limit=${PAGE}`);
-      const records = Array.isArray(page) ? page : (page && page.ticks) || [];
-      for (const record of records) addTick(record);
-      if (records.length === 0) break;
-      after = Number(records[records.length - 1].tick);
+    const { ticks: numbers, names, selected, energies } = window_;
+    const columns = Object.entries(energies);
+    for (let i = 0; i < numbers.length; i += 1) {
+      const row = {};
+      for (const [name, column] of columns) if (column[i] !== null) row[name] = column[i];
+      addTick(numbers[i], selected[i] === null ? null : names[selected[i]], row);
     }
+    for (const change of window_.goal_changes) addChange(change, Number(change.tick));
   } catch (err) {
     console.error("dbn: history", err);
   }
   loading = false;
-  for (const record of buffered) addTick(record);
+  for (const data of buffered) addTick(Number(data.tick), data.selected, data.energies || {});
   buffered = [];
+  document.body.dataset.historyLoaded = "true";
   redraw();
 }
 
 on("tick", (data) => {
   if (loading) buffered.push(data);
   else {
-    addTick(data);
+    addTick(Number(data.tick), data.selected, data.energies || {});
     redraw();
   }
 });
 on("goal", (data) => {
-  const tick = lastTick ?? 0;
-  addMarker(tick, goalText(data));
+  const goal = data.goal || {};
+  addMarker(lastTick ?? 0, goal.name, data.change, goalText(data));
   redraw();
 });
 on("snapshot", (data) => {

@@ -362,3 +362,23 @@ async def test_healthz_when_loop_task_died_then_503_not_ok(service: Any) -> None
     response = await service.client.get(service.url("healthz"))
     assert (response.status_code, response.json()["ok"]) == (503, False)
     assert "runner loop ended: cancelled" in response.json()["last_error"]
+
+
+async def test_history_window_when_ticks_ran_then_last_n_as_columns(service: Any) -> None:
+    await step(service, 5)
+    window = (
+        await service.client.get(service.url("get_history_window"), params={"last": 3})
+    ).json()
+    items = (
+        await service.client.get(service.url("get_history"), params={"after": 2, "limit": 3})
+    ).json()
+    assert window["ticks"] == [3, 4, 5]
+    assert [window["names"][i] for i in window["selected"]] == [i["selected"] for i in items]
+    for name, column in window["energies"].items():
+        assert column == [i["energies"].get(name) for i in items]
+    assert window["goal_changes"] == [{"goal": "Bake Cake", "change": "discovered", "tick": 3}]
+
+
+async def test_history_window_when_last_zero_then_422(service: Any) -> None:
+    response = await service.client.get(service.url("get_history_window"), params={"last": 0})
+    assert response.status_code == 422

@@ -1,5 +1,9 @@
 """The tick history of the current run, as JSON pages or as one CSV file.
 
+``GET /api/history/window?last=N`` gives the last N ticks in columns (one array per
+behaviour, names once), about a third of the JSON of the same ticks as items: what the
+Charts page loads.
+
 The CSV has the columns ``tick, selected, x, y`` and one ``energy:<behaviour>`` column
 per behaviour that ever had an energy. Behaviour names come from tags (untrusted): a
 text cell starting with ``= + - @`` (a spreadsheet formula) is prefixed with ``'``.
@@ -18,7 +22,7 @@ from fastapi.responses import StreamingResponse
 from app.store import repository
 from app.store.models import TickRow
 from app.web.deps import RunnerDep, ServiceDep, SessionDep
-from app.web.schemas import HistoryItem
+from app.web.schemas import HistoryItem, HistoryWindow
 
 router = APIRouter(prefix="/api", tags=["history"])
 
@@ -50,6 +54,48 @@ def get_history(
     limit = min(limit, service.settings.history.page_limit)
     rows = repository.ticks_after(session, run_id=runner.run_id, after=after, limit=limit)
     return [history_item(row) for row in rows]
+
+
+def history_window(rows: list[TickRow]) -> dict[str, Any]:
+    """Ticks as columns: ``energies[name][i]`` is the energy of `name` at ``ticks[i]``
+    (null when it was not in the network), ``selected[i]`` an index into ``names`` or null."""
+    names: dict[str, int] = {}
+    for row in rows:
+        for name in row.energies:
+            names.setdefault(name, len(names))
+        if row.selected is not None:
+            names.setdefault(row.selected, len(names))
+    energies: dict[str, list[float | None]] = {name: [None] * len(rows) for name in names}
+    for i, row in enumerate(rows):
+        for name, value in row.energies.items():
+            energies[name][i] = value
+    return {
+        "ticks": [row.tick for row in rows],
+        "names": list(names),
+        "selected": [None if row.selected is None else names[row.selected] for row in rows],
+        "energies": {name: column for name, column in energies.items() if any(
+            v is not None for v in column
+        )},
+        "goal_changes": [
+            {**change, "tick": change.get("tick", row.tick)}
+            for row in rows
+            for change in row.goal_changes
+        ],
+    }
+
+
+@router.get("/history/window", response_model=HistoryWindow)
+def get_history_window(
+    runner: RunnerDep,
+    service: ServiceDep,
+    session: SessionDep,
+    last: Annotated[
+        int, Query(ge=1, description="the last this many ticks (capped at history.page_limit)")
+    ] = DEFAULT_LIMIT,
+) -> dict[str, Any]:
+    """The last `last` ticks of the current run as columns, oldest first."""
+    last = min(last, service.settings.history.page_limit)
+    return history_window(repository.last_ticks(session, run_id=runner.run_id, count=last))
 
 
 def _cell(value: str | None) -> str:
