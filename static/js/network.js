@@ -1,33 +1,60 @@
 // Behaviour net page: the network of the current tick drawn from its links with
-// cytoscape.js (figure 4-3 style). Node kinds and link types are told apart by shape,
-// colour and line style (legend in the page); energies and the selected behaviour
-// follow the live stream; clicking a behaviour shows its lists and where its energy
-// comes from. Labels are drawn on the canvas by cytoscape, never parsed as HTML.
+// cytoscape.js (figure 4-3 style).
+//
+// Layout: layered and rooted at the goals (dagre, left to right): goal → the behaviours
+// that achieve it → their predecessors → …, each proposition next to the behaviour it
+// enables. Only the goal, predecessor and (reversed) environment links rank the nodes;
+// successor and conflictor links are drawn but do not move anything. The layout is
+// deterministic (nodes and links sorted by id) and is run only when the network's
+// structure changes; positions are kept in localStorage by structure, so a reload or a
+// tick never moves a node. Energies are updated in place, at most every ENERGY_MS.
+//
+// Labels keep at least MIN_LABEL_PX on screen at any zoom (their model size grows as
+// the view zooms out). Search, filter by goal and focus on a behaviour's neighbours fade
+// or hide the rest. The table of nodes under the graph is its keyboard-reachable and
+// text form. Text from tags is drawn by cytoscape on the canvas or set as textContent.
 
-import { api, clear, element, formatEnergy, on, onNextFrame, start } from "./live.js";
+import { api, clear, element, formatEnergy, on, start, throttle } from "./live.js";
 
 /* global cytoscape */
 
 const LINK_SOURCE_KIND = { environment: "proposition", goal: "goal", protected_goal: "goal" };
 const INHIBITORY = new Set(["conflictor", "protected_goal"]);
+const RANKING = new Set(["goal", "protected_goal", "predecessor", "environment"]);
 const LINK_STYLE = {
-  predecessor: { color: "#2f6fde", line: "solid" },
-  successor: { color: "#27ae60", line: "dashed" },
-  conflictor: { color: "#c0392b", line: "solid" },
-  environment: { color: "#95a5a6", line: "dotted" },
-  goal: { color: "#e67e22", line: "solid" },
-  protected_goal: { color: "#8e44ad", line: "dashed" },
+  predecessor: { color: "#2459c4", line: "solid" },
+  successor: { color: "#1d7a44", line: "dashed" },
+  conflictor: { color: "#b03125", line: "solid" },
+  environment: { color: "#6b7684", line: "dotted" },
+  goal: { color: "#b35a00", line: "solid" },
+  protected_goal: { color: "#7a3b98", line: "dashed" },
 };
+const MIN_LABEL_PX = 12;
+const ENERGY_MS = 250;
+const TAGS_MS = 3000;
+const STORE_KEY = "dbn.network.positions";
+const STORE_KEEP = 8;
 
 const nodeCount = document.getElementById("node-count");
 const linkCount = document.getElementById("link-count");
 const selectedLabel = document.getElementById("network-selected");
+const emptyMessage = document.getElementById("network-empty");
+const searchInput = document.getElementById("node-search");
+const searchResult = document.getElementById("search-result");
+const goalFilter = document.getElementById("goal-filter");
+const focusButton = document.getElementById("btn-focus");
+const showAllButton = document.getElementById("btn-show-all");
+const fitButton = document.getElementById("btn-fit");
+const nodeTable = document.getElementById("node-table-body");
+const tagList = document.getElementById("tag-list");
+const propositionList = document.getElementById("proposition-list");
 const details = {
   hint: document.getElementById("details-hint"),
   body: document.getElementById("details-body"),
   name: document.getElementById("details-name"),
   energy: document.getElementById("details-energy"),
   selected: document.getElementById("details-selected"),
+  executable: document.getElementById("details-executable"),
   pre: document.getElementById("details-pre"),
   add: document.getElementById("details-add"),
   del: document.getElementById("details-del"),
@@ -42,24 +69,29 @@ const edgeId = (link) => `${link.type}|${link.source}|${link.target}|${link.prop
 
 let selected = null; // name of the selected behaviour of the latest tick
 let inspected = null; // name of the behaviour shown in the details panel
+let focused = null; // name of the behaviour whose neighbourhood is shown, or null
 let links = []; // the links of the latest network
-let contributions = null; // contributions of the latest network answer
+let structure = ""; // key of the drawn structure (nodes and links)
+let contributions = null; // contributions of the latest tick
 let contributionsFor = null; // whose contributions they are
 let behaviours = new Map(); // name → behaviour from /api/behaviours
+let truths = new Set(); // true propositions (lower case) of the latest tick
+let pendingEnergies = null;
+const rows = new Map(); // node id → {tr, energy, state} of the node table
 
 const style = [
   {
     selector: "node",
     style: {
       label: "data(label)",
-      "font-size": 11,
+      "font-size": MIN_LABEL_PX,
       "text-wrap": "wrap",
-      "text-max-width": 120,
+      "text-max-width": 140,
       "text-valign": "bottom",
       "text-margin-y": 4,
       color: "#1d2430",
       "text-background-color": "#ffffff",
-      "text-background-opacity": 0.8,
+      "text-background-opacity": 0.85,
       "text-background-padding": 1,
     },
   },
@@ -75,30 +107,25 @@ const style = [
     },
   },
   {
+    selector: 'node[kind = "behaviour"].executable',
+    style: { "border-width": 4, "border-color": "#1d7a44", "border-style": "double" },
+  },
+  {
     selector: 'node[kind = "goal"]',
     style: { shape: "diamond", width: 40, height: 40, "background-color": "#e67e22", "border-width": 1, "border-color": "#8a4a10" },
   },
   {
     selector: 'node[kind = "proposition"]',
-    style: { shape: "ellipse", width: 18, height: 18, "background-color": "#7f8c8d", "font-size": 9, color: "#4a5563" },
+    style: { shape: "ellipse", width: 16, height: 16, "background-color": "#7f8c8d", color: "#3d4654" },
   },
-  {
-    selector: "node.selected",
-    style: { "border-width": 6, "border-color": "#f1c40f", "font-weight": "bold" },
-  },
-  {
-    selector: "node.inspected",
-    style: { "overlay-color": "#2f6fde", "overlay-opacity": 0.15, "overlay-padding": 6 },
-  },
+  { selector: "node.selected", style: { "border-width": 6, "border-color": "#d4a800", "border-style": "solid", "font-weight": "bold" } },
+  { selector: "node.inspected", style: { "overlay-color": "#2f6fde", "overlay-opacity": 0.18, "overlay-padding": 6 } },
+  { selector: "node.match", style: { "underlay-color": "#d4a800", "underlay-opacity": 0.6, "underlay-padding": 8 } },
+  { selector: ".faded", style: { opacity: 0.15 } },
+  { selector: ".filtered", style: { display: "none" } },
   {
     selector: "edge",
-    style: {
-      width: 2,
-      "curve-style": "bezier",
-      "target-arrow-shape": "triangle",
-      "arrow-scale": 0.9,
-      opacity: 0.85,
-    },
+    style: { width: 2, "curve-style": "bezier", "target-arrow-shape": "triangle", "arrow-scale": 0.9, opacity: 0.85 },
   },
   ...Object.entries(LINK_STYLE).map(([type, s]) => ({
     selector: `edge[type = "${type}"]`,
@@ -116,40 +143,113 @@ const cy = cytoscape({
   container: document.getElementById("graph"),
   style,
   elements: [],
-  minZoom: 0.2,
-  maxZoom: 1.6,
+  minZoom: 0.1,
+  maxZoom: 2.5,
+  boxSelectionEnabled: false,
 });
 window.dbnGraph = cy; // for the browser tests and for people poking at the page
 
+/** Font size in model units that is MIN_LABEL_PX on screen at the current zoom. */
+function scaleLabels() {
+  const zoom = cy.zoom();
+  const size = Math.max(MIN_LABEL_PX, MIN_LABEL_PX / zoom);
+  cy.style().selector("node").style({ "font-size": size, "text-max-width": Math.max(140, 140 / zoom) }).update();
+  document.body.dataset.labelPx = String(Math.round(size * zoom * 10) / 10);
+}
+let scaleScheduled = false;
+cy.on("zoom", () => {
+  if (scaleScheduled) return;
+  scaleScheduled = true;
+  window.requestAnimationFrame(() => {
+    scaleScheduled = false;
+    scaleLabels();
+  });
+});
+
 function label(name, kind, energy) {
-  if (kind === "behaviour") return `${name}\n${formatEnergy(energy)}`;
-  if (kind === "goal" && typeof energy === "number") return `${name}\n${formatEnergy(energy)}`;
+  if (kind === "behaviour" || (kind === "goal" && typeof energy === "number")) return `${name}\n${formatEnergy(energy)}`;
   return name;
 }
 
-function updateShares() {
-  const nodes = cy.nodes('[kind = "behaviour"]');
-  let max = 0;
-  nodes.forEach((n) => { max = Math.max(max, Math.abs(n.data("energy") || 0)); });
-  nodes.forEach((n) => n.data("share", max > 0 ? Math.max(n.data("energy") || 0, 0) / max : 0));
+function isExecutable(name) {
+  const b = behaviours.get(name);
+  if (!b) return false;
+  return (b.preconditions || []).every((p) => truths.has(String(p).toLowerCase()));
 }
 
-function layout(fresh) {
-  if (cy.nodes().length === 0) return;
-  cy.layout({
-    name: "cose",
-    animate: false,
-    randomize: fresh,
-    nodeDimensionsIncludeLabels: true,
-    nodeRepulsion: () => 20000,
-    idealEdgeLength: () => 120,
-    nodeOverlap: 20,
-    padding: 40,
-    fit: true,
-  }).run();
+// --- layout ---------------------------------------------------------------------------
+
+function readStore() {
+  try {
+    const stored = JSON.parse(window.localStorage.getItem(STORE_KEY) || "[]");
+    return Array.isArray(stored) ? stored : [];
+  } catch {
+    return [];
+  }
 }
 
-/** Replace the drawn network by `network` ({nodes, links}), keeping positions of known nodes. */
+function storedPositions(key) {
+  const entry = readStore().find((e) => e && e.key === key);
+  return entry ? entry.positions : null;
+}
+
+function storePositions(key, positions) {
+  const kept = readStore().filter((e) => e && e.key !== key).slice(-(STORE_KEEP - 1));
+  kept.push({ key, positions });
+  try {
+    window.localStorage.setItem(STORE_KEY, JSON.stringify(kept));
+  } catch {
+    // storage full or disabled: the layout is deterministic, it is simply run again
+  }
+}
+
+/** Positions of a layered, goal-rooted layout of `nodes` and the ranking links, computed
+ * in a headless cytoscape so the drawn graph never moves while it runs. */
+function computeLayout(nodes, rankingLinks) {
+  const sortedNodes = [...nodes].sort((a, b) => a.id.localeCompare(b.id));
+  const sortedLinks = [...rankingLinks].sort((a, b) => a.id.localeCompare(b.id));
+  const headless = cytoscape({
+    headless: true,
+    styleEnabled: true,
+    elements: [
+      ...sortedNodes.map((n) => ({ group: "nodes", data: { id: n.id, w: n.kind === "proposition" ? 110 : 150 } })),
+      ...sortedLinks.map((l) => ({ group: "edges", data: l })),
+    ],
+    style: [{ selector: "node", style: { width: "data(w)", height: 50 } }],
+  });
+  headless.layout({ name: "dagre", rankDir: "LR", nodeSep: 18, rankSep: 90, edgeSep: 8, animate: false, fit: false }).run();
+  const positions = {};
+  headless.nodes().forEach((n) => {
+    const p = n.position();
+    positions[n.id()] = { x: Math.round(p.x), y: Math.round(p.y) };
+  });
+  headless.destroy();
+  return positions;
+}
+
+/** Edges that rank the nodes: goal → achiever, predecessor A → B, and behaviour →
+ * proposition (an environment link reversed), so propositions sit beside their users. */
+function rankingLinks(all) {
+  const out = [];
+  const seen = new Set();
+  for (const link of all) {
+    if (!RANKING.has(link.type)) continue;
+    const sourceKind = LINK_SOURCE_KIND[link.type] || "behaviour";
+    let source = nodeId(sourceKind, link.source);
+    let target = nodeId("behaviour", link.target);
+    if (link.type === "environment") [source, target] = [target, source];
+    const id = `${source}>${target}`;
+    if (source === target || seen.has(id)) continue;
+    seen.add(id);
+    out.push({ id, source, target });
+  }
+  return out;
+}
+
+// --- drawing --------------------------------------------------------------------------
+
+/** Replace the drawn network by `network` ({nodes, links}); lay it out again only when
+ * its structure (the set of nodes and links) changed. */
 function showNetwork(network) {
   if (!network) return;
   const wanted = new Map();
@@ -165,24 +265,28 @@ function showNetwork(network) {
       if (!wanted.has(id)) wanted.set(id, { id, name: String(name), kind, energy: undefined });
     }
   }
-  let added = 0;
-  const fresh = cy.nodes().length === 0;
+  const edges = new Map(links.map((l) => [edgeId(l), l]));
+  const key = [...[...wanted.keys()].sort(), "|", ...[...edges.keys()].sort()].join("\n");
+  const changed = key !== structure;
+  structure = key;
+  let positions = null;
+  if (changed) {
+    positions = storedPositions(key);
+    if (!positions) {
+      positions = computeLayout(wanted.values(), rankingLinks(links));
+      storePositions(key, positions);
+    }
+  }
   cy.batch(() => {
     cy.nodes().forEach((n) => { if (!wanted.has(n.id())) n.remove(); });
-    const centre = { x: cy.width() / 2, y: cy.height() / 2 };
     for (const node of wanted.values()) {
       const existing = cy.getElementById(node.id);
       const energy = node.energy ?? (existing.nonempty() ? existing.data("energy") : undefined);
       const data = { id: node.id, name: node.name, kind: node.kind, energy, label: label(node.name, node.kind, energy) };
-      if (existing.nonempty()) {
-        existing.data(data);
-      } else {
-        added += 1;
-        const jitter = () => (Math.random() - 0.5) * 200;
-        cy.add({ group: "nodes", data: { ...data, share: 0 }, position: { x: centre.x + jitter(), y: centre.y + jitter() } });
-      }
+      if (existing.nonempty()) existing.data(data);
+      else cy.add({ group: "nodes", data: { ...data, share: 0 }, position: (positions && positions[node.id]) || { x: 0, y: 0 } });
     }
-    const edges = new Map(links.map((l) => [edgeId(l), l]));
+    if (positions) cy.nodes().forEach((n) => { if (positions[n.id()]) n.position(positions[n.id()]); });
     cy.edges().forEach((e) => { if (!edges.has(e.id())) e.remove(); });
     for (const [id, link] of edges) {
       if (cy.getElementById(id).nonempty()) continue;
@@ -195,27 +299,56 @@ function showNetwork(network) {
           source: nodeId(sourceKind, link.source),
           target: nodeId("behaviour", link.target),
           proposition: link.proposition ?? "",
+          goals: Array.isArray(link.goals) ? link.goals : [],
         },
       });
     }
     updateShares();
   });
-  if (added > 0) layout(fresh);
-  if (network.selected !== undefined) setSelected(network.selected);
-  if (network.contributions !== undefined) {
-    contributions = network.contributions;
-    contributionsFor = network.selected ?? selected;
+  if (changed) {
+    cy.fit(undefined, 30);
+    scaleLabels();
+    fillGoalFilter();
+    buildTable();
   }
+  markExecutable();
+  applyView();
+  if (network.selected !== undefined) setSelected(network.selected);
   nodeCount.textContent = String(cy.nodes().length);
   linkCount.textContent = String(cy.edges().length);
   document.body.dataset.nodes = String(cy.nodes().length);
+  document.body.dataset.layouts = String(Number(document.body.dataset.layouts || 0) + (changed ? 1 : 0));
+  showEmpty();
   if (inspected) showDetails(inspected);
 }
 
+function updateShares() {
+  const nodes = cy.nodes('[kind = "behaviour"]');
+  let max = 0;
+  nodes.forEach((n) => { max = Math.max(max, Math.abs(n.data("energy") || 0)); });
+  nodes.forEach((n) => n.data("share", max > 0 ? Math.max(n.data("energy") || 0, 0) / max : 0));
+}
+
+function markExecutable() {
+  cy.batch(() => {
+    cy.nodes('[kind = "behaviour"]').forEach((n) => {
+      const yes = isExecutable(n.data("name"));
+      if (yes !== n.hasClass("executable")) n.toggleClass("executable", yes);
+    });
+  });
+  for (const [id, row] of rows) {
+    const node = cy.getElementById(id);
+    row.state.textContent = stateText(node);
+  }
+}
+
 function setSelected(name) {
-  selected = name ?? null;
-  cy.nodes(".selected").removeClass("selected");
-  if (selected !== null) cy.getElementById(nodeId("behaviour", selected)).addClass("selected");
+  const now = name ?? null;
+  if (now !== selected || cy.nodes(".selected").length !== (now === null ? 0 : 1)) {
+    cy.nodes(".selected").removeClass("selected");
+    if (now !== null) cy.getElementById(nodeId("behaviour", now)).addClass("selected");
+  }
+  selected = now;
   selectedLabel.textContent = selected ?? "none";
 }
 
@@ -224,24 +357,166 @@ function showEnergies(energies) {
   cy.batch(() => {
     for (const [name, energy] of Object.entries(energies)) {
       const node = cy.getElementById(nodeId("behaviour", name));
-      if (node.empty()) continue;
+      if (node.empty() || node.data("energy") === energy) continue;
       node.data({ energy, label: label(name, "behaviour", energy) });
+      const row = rows.get(node.id());
+      if (row) row.energy.textContent = formatEnergy(energy);
     }
     updateShares();
   });
 }
 
-function fillList(ul, items) {
+async function showEmpty() {
+  const goals = cy.nodes('[kind = "goal"]').length;
+  if (goals > 0) {
+    emptyMessage.hidden = true;
+    return;
+  }
+  let text = "No goal is in the network now, so there is nothing to spread energy from.";
+  try {
+    const all = await api("/api/goals");
+    const done = all.filter((g) => g.status === "completed").length;
+    const waiting = all.filter((g) => g.status === "new").length;
+    if (all.length > 0 && done === all.length) text = `Every goal is done (${done} completed): the network is empty. Restart a goal on the Goals page to see it again.`;
+    else if (waiting > 0) text = `No active goal: ${waiting} waiting for approval on the Goals page.`;
+  } catch {
+    // keep the general message
+  }
+  if (cy.nodes('[kind = "goal"]').length === 0) {
+    emptyMessage.textContent = text;
+    emptyMessage.hidden = false;
+  }
+}
+
+// --- search, filter, focus ------------------------------------------------------------
+
+/** The nodes a goal's energy reaches: links annotated with the goal (figure 4-4), the
+ * goal's own links, and the propositions feeding the behaviours found. */
+function goalSubnetwork(goal) {
+  const goalNode = cy.getElementById(nodeId("goal", goal));
+  let keep = goalNode.union(goalNode.outgoers());
+  cy.edges().forEach((e) => {
+    if ((e.data("goals") || []).includes(goal)) keep = keep.union(e).union(e.source()).union(e.target());
+  });
+  const behavioursKept = keep.nodes('[kind = "behaviour"]');
+  keep = keep.union(behavioursKept.incomers('edge[type = "environment"]')).union(behavioursKept.incomers('node[kind = "proposition"]'));
+  return keep.union(keep.nodes().edgesWith(keep.nodes()));
+}
+
+function applyView() {
+  const goal = goalFilter.value;
+  const query = searchInput.value.trim().toLowerCase();
+  cy.batch(() => {
+    cy.elements().removeClass("filtered faded match");
+    if (goal) cy.elements().difference(goalSubnetwork(goal)).addClass("filtered");
+    if (focused) {
+      const node = cy.getElementById(nodeId("behaviour", focused));
+      if (node.nonempty()) cy.elements().difference(node.closedNeighborhood()).addClass("faded");
+    }
+    if (query) {
+      const hits = cy.nodes().filter((n) => !n.hasClass("filtered") && n.data("name").toLowerCase().includes(query));
+      hits.addClass("match");
+      cy.elements().difference(hits).difference(hits.connectedEdges()).addClass("faded");
+      searchResult.textContent = hits.length === 1 ? "1 node matches" : `${hits.length} nodes match`;
+    } else {
+      searchResult.textContent = "";
+    }
+  });
+  focusButton.disabled = inspected === null;
+  showAllButton.disabled = !focused && !goal && !query;
+  focusButton.setAttribute("aria-pressed", String(focused !== null));
+  for (const [id, row] of rows) {
+    const node = cy.getElementById(id);
+    row.tr.hidden = node.empty() || node.hasClass("filtered") || (query && !node.hasClass("match")) || (focused && node.hasClass("faded"));
+  }
+}
+
+function fillGoalFilter() {
+  const goals = cy.nodes('[kind = "goal"]').map((n) => n.data("name")).sort();
+  const current = goalFilter.value;
+  clear(goalFilter);
+  goalFilter.append(element("option", { text: "every goal", attrs: { value: "" } }));
+  for (const g of goals) goalFilter.append(element("option", { text: g, attrs: { value: g } }));
+  goalFilter.value = goals.includes(current) ? current : "";
+}
+
+searchInput.addEventListener("input", applyView);
+searchInput.addEventListener("keydown", (event) => {
+  if (event.key !== "Enter") return;
+  event.preventDefault();
+  const hit = cy.nodes(".match").first();
+  if (hit.nonempty()) {
+    cy.animate({ center: { eles: hit }, duration: 0 });
+    if (hit.data("kind") === "behaviour") showDetails(hit.data("name"));
+  }
+});
+goalFilter.addEventListener("change", () => {
+  applyView();
+  const shown = cy.elements().not(".filtered");
+  if (shown.nonempty()) cy.fit(shown, 30);
+});
+focusButton.addEventListener("click", () => {
+  focused = focused === null ? inspected : null;
+  applyView();
+});
+showAllButton.addEventListener("click", () => {
+  focused = null;
+  searchInput.value = "";
+  goalFilter.value = "";
+  applyView();
+  cy.fit(undefined, 30);
+});
+fitButton.addEventListener("click", () => cy.fit(cy.elements().not(".filtered"), 30));
+
+// --- the node table (keyboard and text form of the graph) -----------------------------
+
+function stateText(node) {
+  if (node.empty()) return "";
+  const parts = [];
+  if (node.hasClass("selected")) parts.push("selected");
+  if (node.hasClass("executable")) parts.push("executable");
+  return parts.join(", ");
+}
+
+function buildTable() {
+  clear(nodeTable);
+  rows.clear();
+  const order = { goal: 0, behaviour: 1, proposition: 2 };
+  const nodes = cy.nodes().sort((a, b) => order[a.data("kind")] - order[b.data("kind")] || a.data("name").localeCompare(b.data("name")));
+  nodes.forEach((node) => {
+    const tr = element("tr");
+    const th = element("th", { attrs: { scope: "row" } });
+    const button = element("button", { text: node.data("name"), className: "link-button", attrs: { type: "button" } });
+    button.addEventListener("click", () => {
+      cy.animate({ center: { eles: node }, duration: 0 });
+      if (node.data("kind") === "behaviour") showDetails(node.data("name"));
+    });
+    th.append(button);
+    const energy = element("td", { text: node.data("kind") === "proposition" ? "" : formatEnergy(node.data("energy")), className: "num" });
+    const state = element("td", { text: stateText(node) });
+    tr.append(th, element("td", { text: node.data("kind") }), energy, state,
+      element("td", { text: `${node.incomers("edge").length} in, ${node.outgoers("edge").length} out`, className: "num" }));
+    nodeTable.append(tr);
+    rows.set(node.id(), { tr, energy, state });
+  });
+}
+
+// --- details --------------------------------------------------------------------------
+
+function fillList(ul, items, marks) {
   clear(ul);
   const list = Array.isArray(items) ? items : [];
   if (list.length === 0) ul.append(element("li", { text: "(none)", className: "hint" }));
-  for (const item of list) ul.append(element("li", { text: typeof item === "string" ? item : JSON.stringify(item) }));
+  for (const item of list) {
+    const text = typeof item === "string" ? item : JSON.stringify(item);
+    const suffix = marks ? (truths.has(text.toLowerCase()) ? " (true)" : " (false)") : "";
+    ul.append(element("li", { text: text + suffix }));
+  }
 }
 
 function contributionsOf(name) {
   if (!contributions) return null;
   if (Array.isArray(contributions)) return contributionsFor === name ? contributions : null;
-  if (typeof contributions === "object" && Array.isArray(contributions[name])) return contributions[name];
   return null;
 }
 
@@ -256,21 +531,25 @@ function row(cells, negative) {
 }
 
 function showDetails(name) {
-  inspected = name;
-  cy.nodes(".inspected").removeClass("inspected");
+  if (inspected !== name) {
+    cy.nodes(".inspected").removeClass("inspected");
+    cy.getElementById(nodeId("behaviour", name)).addClass("inspected");
+    inspected = name;
+    applyView();
+  }
   const node = cy.getElementById(nodeId("behaviour", name));
-  node.addClass("inspected");
   details.hint.hidden = true;
   details.body.hidden = false;
   details.body.dataset.behaviour = name;
   details.name.textContent = name;
   details.energy.textContent = node.nonempty() ? formatEnergy(node.data("energy")) : "not in the network";
   details.selected.hidden = name !== selected;
+  details.executable.hidden = !isExecutable(name);
   const b = behaviours.get(name);
-  fillList(details.pre, b ? b.preconditions : []);
+  fillList(details.pre, b ? b.preconditions : [], true);
   fillList(details.add, b ? b.add : []);
   fillList(details.del, b ? b.delete : []);
-  details.action.textContent = b && b.action ? (typeof b.action === "string" ? b.action : JSON.stringify(b.action)) : "–";
+  details.action.textContent = b && b.action ? JSON.stringify(b.action) : "–";
   details.source.textContent = b && b.source ? b.source : "–";
 
   clear(details.contributions);
@@ -285,8 +564,6 @@ function showDetails(name) {
     details.whyHint.textContent =
       "Active links into this behaviour: each brings energy (inhibitory ones, marked −, take it away). " +
       "The amounts are measured for the selected behaviour.";
-  }
-  if (!measured) {
     const incoming = links.filter((l) => l.target === name);
     if (incoming.length === 0) details.contributions.append(row(["(no incoming link)", "", "", ""], false));
     for (const l of incoming) {
@@ -296,9 +573,63 @@ function showDetails(name) {
   if (!b) refreshBehaviours().then(() => behaviours.has(name) && inspected === name && showDetails(name));
 }
 
+// --- tags and propositions ------------------------------------------------------------
+
+function showPropositions(state) {
+  if (!Array.isArray(state)) return;
+  const names = state.map(String);
+  truths = new Set(names.map((n) => n.toLowerCase()));
+  const sorted = [...names].sort((a, b) => a.localeCompare(b));
+  const shown = [...propositionList.children].map((li) => li.textContent);
+  if (shown.length === sorted.length && shown.every((t, i) => t === sorted[i])) return;
+  clear(propositionList);
+  if (sorted.length === 0) propositionList.append(element("li", { text: "none", className: "hint" }));
+  for (const n of sorted) propositionList.append(element("li", { text: n }));
+}
+
+function showTags(tags) {
+  if (!Array.isArray(tags)) return;
+  if (tagList.dataset.count === String(tags.length)) return;
+  tagList.dataset.count = String(tags.length);
+  clear(tagList);
+  if (tags.length === 0) tagList.append(element("li", { text: "no tag read yet", className: "hint" }));
+  for (const tag of tags) {
+    const li = element("li", { className: tag.accepted ? "tag-accepted" : "tag-rejected" });
+    const head = element("p", { className: "tag-head" });
+    head.append(element("strong", { text: tag.object }), document.createTextNode(` · tick ${tag.tick} · `),
+      element("span", { text: tag.accepted ? "read" : "rejected", className: tag.accepted ? "ok" : "bad" }));
+    li.append(head);
+    if (!tag.accepted && tag.reason) li.append(element("p", { text: `Reason: ${tag.reason}`, className: "tag-reason" }));
+    const raw = element("details");
+    raw.append(element("summary", { text: "raw JSON" }));
+    let text = tag.raw;
+    if (typeof text !== "string") text = JSON.stringify(text, null, 1);
+    else {
+      try {
+        text = JSON.stringify(JSON.parse(text), null, 1);
+      } catch {
+        // not JSON: shown as it came
+      }
+    }
+    raw.append(element("pre", { text, className: "tag-raw" }));
+    li.append(raw);
+    tagList.append(li);
+  }
+}
+
+async function refreshTags() {
+  try {
+    showTags(await api("/api/tags"));
+  } catch (err) {
+    console.error("dbn: tags", err);
+  }
+}
+const refreshTagsSoon = throttle(refreshTags, TAGS_MS);
+
 async function refreshBehaviours() {
   try {
     keepBehaviours(await api("/api/behaviours"));
+    markExecutable();
   } catch (err) {
     console.error("dbn: behaviours", err);
   }
@@ -312,41 +643,57 @@ async function refreshNetwork() {
   }
 }
 
-cy.on("tap", 'node[kind = "behaviour"]', (event) => {
-  showDetails(event.target.data("name"));
-});
-
 function keepBehaviours(list) {
   if (Array.isArray(list)) behaviours = new Map(list.map((b) => [b.name, b]));
 }
 
+cy.on("tap", 'node[kind = "behaviour"]', (event) => showDetails(event.target.data("name")));
+
 on("snapshot", (data) => {
   keepBehaviours(data.behaviours);
+  if (data.tick) showPropositions(data.tick.state);
   showNetwork(data.network);
   if (data.tick && data.tick.selected !== undefined) setSelected(data.tick.selected);
   if (data.tick && Array.isArray(data.tick.contributions)) {
     contributions = data.tick.contributions;
     contributionsFor = data.tick.selected ?? null;
   }
+  refreshTags();
 });
 on("network", (data) => {
   showNetwork(data);
   refreshBehaviours();
-});
-// At most one redraw per frame, with the latest tick, however fast the runner goes.
-const showTick = onNextFrame((data) => {
-  showEnergies(data.energies);
-  setSelected(data.selected);
-  if (Array.isArray(data.contributions)) {
-    contributions = data.contributions;
-    contributionsFor = data.selected ?? null;
-  }
-  if (inspected) showDetails(inspected);
-  document.body.dataset.tick = String(data.tick);
+  refreshTags();
 });
 
-on("tick", showTick);
+// Ticks only update energies, the selected and executable marks, in place, at most
+// every ENERGY_MS with the latest tick: no layout, no rebuilt element.
+const showTick = throttle(() => {
+  const data = pendingEnergies;
+  pendingEnergies = null;
+  if (!data) return;
+  window.requestAnimationFrame(() => {
+    showPropositions(data.state);
+    showEnergies(data.energies);
+    setSelected(data.selected);
+    markExecutable();
+    if (Array.isArray(data.contributions)) {
+      contributions = data.contributions;
+      contributionsFor = data.selected ?? null;
+    }
+    if (inspected) showDetails(inspected);
+    document.body.dataset.tick = String(data.tick);
+  });
+}, ENERGY_MS);
 
+on("tick", (data) => {
+  pendingEnergies = data;
+  showTick();
+  refreshTagsSoon();
+});
+
+api("/api/state").then(showPropositions, () => {});
 refreshBehaviours();
 refreshNetwork();
+refreshTags();
 start();
