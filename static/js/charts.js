@@ -151,8 +151,9 @@ const selectedChart = new Chart(document.getElementById("selected-chart"), {
         reverse: true,
         title: { display: true, text: "selected" },
         afterFit: fixedWidth,
+        // One tick per behaviour row, named (the rows are numbered 0, 1, …).
+        afterBuildTicks: (scale) => { scale.ticks = selectedLabels.map((_, i) => ({ value: i })); },
         ticks: {
-          stepSize: 1,
           autoSkip: false,
           color: "#3d4654",
           callback: (value) => (Number.isInteger(value) ? selectedLabels[value] ?? "" : ""),

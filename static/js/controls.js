@@ -1,5 +1,7 @@
 // The runner controls bar of the shared layout: tick number, pause, resume, step, reset
-// with scenario and seed, and speed (ticks per second).
+// with scenario and seed (after a confirmation dialog), and speed (ticks per second).
+// Also on every page: the banner of goals waiting for approval, and, while the server
+// cannot be reached, every control disabled and the runner state shown as unknown.
 
 import { api, clear, element, on } from "./live.js";
 
@@ -9,6 +11,10 @@ const scenarioSelect = document.getElementById("scenario-select");
 const seedInput = document.getElementById("seed-input");
 const speedInput = document.getElementById("speed-input");
 const message = document.getElementById("control-message");
+const banner = document.getElementById("approval-banner");
+const bannerText = document.getElementById("approval-text");
+const resetDialog = document.getElementById("reset-dialog");
+const resetText = document.getElementById("reset-dialog-text");
 
 let editingSeed = false;
 let editingSpeed = false;
@@ -32,7 +38,7 @@ function showScenarios(scenarios, current) {
 function showRunner(runner) {
   if (!runner) return;
   if (typeof runner.tick === "number") tickNumber.textContent = String(runner.tick);
-  if (typeof runner.running === "boolean") {
+  if (typeof runner.running === "boolean" && document.body.dataset.live !== "closed") {
     runnerState.textContent = runner.running ? "running" : "paused";
     runnerState.dataset.running = String(runner.running);
     document.body.dataset.running = String(runner.running);
@@ -75,6 +81,8 @@ seedInput.addEventListener("blur", () => { editingSeed = false; });
 speedInput.addEventListener("focus", () => { editingSpeed = true; });
 speedInput.addEventListener("blur", () => { editingSpeed = false; });
 
+let resetWanted = null; // {scenario, seed} asked for, waiting for the dialog's answer
+
 document.getElementById("reset-form").addEventListener("submit", (event) => {
   event.preventDefault();
   const seed = Number.parseInt(seedInput.value, 10);
@@ -83,7 +91,20 @@ document.getElementById("reset-form").addEventListener("submit", (event) => {
     return;
   }
   editingSeed = false;
-  command("/api/runner/reset", { method: "POST", body: { scenario: scenarioSelect.value, seed } });
+  resetWanted = { scenario: scenarioSelect.value, seed };
+  resetText.textContent =
+    `A new run of ${resetWanted.scenario} with seed ${seed} starts from tick 0; ` +
+    `the robot forgets what it learned in this run (tick ${tickNumber.textContent}).`;
+  resetDialog.returnValue = "";
+  resetDialog.showModal();
+});
+
+resetDialog.addEventListener("close", () => {
+  const wanted = resetWanted;
+  resetWanted = null;
+  if (resetDialog.returnValue === "reset" && wanted) {
+    command("/api/runner/reset", { method: "POST", body: wanted });
+  }
 });
 
 document.getElementById("speed-form").addEventListener("submit", (event) => {
@@ -101,6 +122,63 @@ on("snapshot", (data) => showRunner(data.runner));
 on("runner", (data) => showRunner(data));
 on("tick", (data) => {
   if (typeof data.tick === "number") tickNumber.textContent = String(data.tick);
+});
+
+// --- goals waiting for approval (every page) --------------------------------------
+
+const goalStatus = new Map(); // id → {name, status}
+
+function showBanner() {
+  const waiting = [...goalStatus.values()].filter((g) => g.status === "new").map((g) => g.name);
+  banner.hidden = waiting.length === 0;
+  bannerText.textContent = waiting.length === 1
+    ? `1 goal waits for your approval: ${waiting[0]}.`
+    : `${waiting.length} goals wait for your approval: ${waiting.join(", ")}.`;
+  document.body.dataset.waiting = String(waiting.length);
+}
+
+function keepGoals(list) {
+  if (!Array.isArray(list)) return;
+  goalStatus.clear();
+  for (const g of list) goalStatus.set(g.id, { name: g.name, status: g.status });
+  showBanner();
+}
+
+on("snapshot", (data) => keepGoals(data.goals));
+on("goal", (data) => {
+  const g = data.goal;
+  if (!g || g.id === undefined) return;
+  goalStatus.set(g.id, { name: g.name, status: g.status });
+  showBanner();
+});
+api("/api/goals").then(keepGoals, () => {});
+
+// --- disconnected: controls off, state unknown --------------------------------------
+
+/** Disable (or give back) every control that talks to the server; the ones that only
+ * act on the page (marked data-offline-ok, or inside such an element) stay usable. */
+export function setOffline(offline) {
+  for (const el of document.querySelectorAll("button, input, select, textarea")) {
+    if (el.closest("[data-offline-ok], dialog")) continue;
+    if (offline && !el.disabled) {
+      el.disabled = true;
+      el.dataset.offline = "true";
+    } else if (!offline && el.dataset.offline === "true") {
+      el.disabled = false;
+      delete el.dataset.offline;
+    }
+  }
+  if (offline) {
+    runnerState.textContent = "unknown (disconnected)";
+    runnerState.dataset.running = "unknown";
+    delete document.body.dataset.running;
+  }
+}
+
+window.addEventListener("dbn:live", (event) => {
+  const offline = event.detail.state === "closed";
+  setOffline(offline);
+  if (!offline && event.detail.state === "open") api("/api/runner").then(showRunner, () => {});
 });
 
 api("/api/runner").then(showRunner, report);

@@ -1,25 +1,25 @@
-// Goals page (figures 3-6 and 5-9): current, completed and new goals with their
-// motivation, kept in step with the service over the live stream.
+// Goals page (figures 3-6 and 5-9): current, new, failed, cancelled and completed goals
+// with their motivation, kept in step with the service over the live stream.
 //
-// Columns by status: active → Current goals; completed → Completed goals; new (waiting
-// for approval) and cancelled → New goals, since a cancelled goal is again one the robot
-// could take up: giving it a motivation above 0 brings it back into the network (§3.5).
 // A card whose slider a person is moving keeps that value until it is sent or the goal
-// changes status, so live updates never snatch an edit away.
+// changes status, so live updates never snatch an edit away. A command reads the typed
+// motivation once, when it is clicked, before any answer can refill the card (approve
+// used to lose it). Every goal command carries `If-Match: "<version>"` when the goal has
+// a version; a 412 answer (another tab changed the goal first) shows the newer goal and
+// says so instead of overwriting it.
 
-import { api, element, on, start } from "./live.js";
+import { ApiError, api, element, on, start } from "./live.js";
 
-const COLUMN_OF_STATUS = { active: "current", completed: "completed", new: "new", cancelled: "new" };
-const lists = {
-  current: document.querySelector('[data-list="current"]'),
-  completed: document.querySelector('[data-list="completed"]'),
-  new: document.querySelector('[data-list="new"]'),
+const COLUMN_OF_STATUS = {
+  active: "current",
+  new: "new",
+  failed: "failed",
+  cancelled: "cancelled",
+  completed: "completed",
 };
-const counts = {
-  current: document.querySelector('[data-count="current"]'),
-  completed: document.querySelector('[data-count="completed"]'),
-  new: document.querySelector('[data-count="new"]'),
-};
+const COLUMNS = ["current", "new", "failed", "cancelled", "completed"];
+const lists = Object.fromEntries(COLUMNS.map((c) => [c, document.querySelector(`[data-list="${c}"]`)]));
+const counts = Object.fromEntries(COLUMNS.map((c) => [c, document.querySelector(`[data-count="${c}"]`)]));
 const template = document.getElementById("goal-card-template");
 const clientCount = document.getElementById("client-count");
 
@@ -35,44 +35,94 @@ function setInputs(card, value) {
   card.querySelector(".goal-number").value = String(value);
 }
 
-function inputPercent(card) {
+/** The motivation typed on the card, 0..1; throws a readable error otherwise. */
+function typedMotivation(card) {
   const value = Number.parseFloat(card.querySelector(".goal-number").value);
-  return Number.isFinite(value) ? value : NaN;
+  if (!Number.isFinite(value) || value < 0 || value > 100) {
+    throw new Error("motivation: a number from 0 to 100 % is needed");
+  }
+  return value / 100;
 }
 
 function showError(card, err) {
   card.querySelector(".goal-error").textContent = err ? (err instanceof Error ? err.message : String(err)) : "";
 }
 
-async function act(card, steps) {
+function showNotice(card, text) {
+  card.querySelector(".goal-notice").textContent = text || "";
+}
+
+/** `If-Match` for the goal's current version, when the service gives goals versions. */
+function versionHeaders(id) {
+  const goal = goals.get(id);
+  return goal && Number.isInteger(goal.version) ? { "If-Match": `"${goal.version}"` } : {};
+}
+
+function setButtons(card, busy) {
+  const offline = document.body.dataset.live === "closed";
+  for (const button of card.querySelectorAll("button, input")) {
+    button.disabled = busy || offline;
+    if (offline && !busy) button.dataset.offline = "true";
+  }
+}
+
+/** The goal a 412 answer carries (the body is the goal, or has it under `goal`). */
+function goalOf412(err) {
+  const data = err.data;
+  if (!data || typeof data !== "object") return null;
+  if (data.goal && typeof data.goal === "object") return data.goal;
+  if (data.detail && typeof data.detail === "object" && data.detail.goal) return data.detail.goal;
+  return "id" in data && "status" in data ? data : null;
+}
+
+/** Run the steps in order, each with the goal's latest version; stop at the first error. */
+async function act(card, id, steps, typed) {
   showError(card, null);
-  for (const button of card.querySelectorAll("button")) button.disabled = true;
+  showNotice(card, "");
+  setButtons(card, true);
   try {
     for (const step of steps) {
       const answer = await step();
       if (answer && typeof answer === "object" && "id" in answer && "status" in answer) applyGoal(answer);
     }
+    card.dataset.dirty = "false";
+  } catch (err) {
+    const newer = err instanceof ApiError && err.status === 412 ? goalOf412(err) : null;
+    if (newer) {
+      applyGoal(newer, { force: true });
+      const mine = typed === undefined ? "" : ` instead of your ${Math.round(typed * 100)}%`;
+      showNotice(card, `Changed elsewhere meanwhile: now ${newer.status}, ${percent(newer.motivation)}% (shown here${mine}). Nothing was overwritten; send again to apply yours.`);
+    } else {
+      showError(card, err);
+    }
+  } finally {
+    setButtons(card, false);
+  }
+}
+
+function patch(id, motivation) {
+  return () => api(`/api/goals/${encodeURIComponent(id)}`, {
+    method: "PATCH",
+    body: { motivation },
+    headers: versionHeaders(id),
+  });
+}
+
+function post(id, verb, body = {}) {
+  return () => api(`/api/goals/${encodeURIComponent(id)}/${verb}`, { method: "POST", body, headers: versionHeaders(id) });
+}
+
+/** Run `build(typed)` → steps with the motivation typed now, or show why it is invalid. */
+function withTyped(card, id, build) {
+  let typed;
+  try {
+    typed = typedMotivation(card);
   } catch (err) {
     showError(card, err);
-  } finally {
-    for (const button of card.querySelectorAll("button")) button.disabled = false;
+    return;
   }
-}
-
-function sendMotivation(id, card) {
-  const value = inputPercent(card);
-  if (!Number.isFinite(value) || value < 0 || value > 100) {
-    throw new Error("motivation: a number from 0 to 100 % is needed");
-  }
-  return api(`/api/goals/${encodeURIComponent(id)}`, { method: "PATCH", body: { motivation: value / 100 } })
-    .then((answer) => {
-      card.dataset.dirty = "false";
-      return answer;
-    });
-}
-
-function post(id, verb) {
-  return () => api(`/api/goals/${encodeURIComponent(id)}/${verb}`, { method: "POST" });
+  const steps = build(typed);
+  if (steps) act(card, id, steps, typed);
 }
 
 function buildCard(id) {
@@ -92,32 +142,51 @@ function buildCard(id) {
   });
   card.querySelector(".goal-form").addEventListener("submit", (event) => {
     event.preventDefault();
-    act(card, [() => sendMotivation(id, card)]);
+    withTyped(card, id, (typed) => [patch(id, typed)]);
   });
-  card.querySelector(".btn-cancel").addEventListener("click", () => act(card, [post(id, "cancel")]));
+  card.querySelector(".btn-cancel").addEventListener("click", () => act(card, id, [post(id, "cancel")]));
+  // Approve with the motivation typed: sent with the approval, and (for a service that
+  // does not take it there) set first by PATCH, in that order, from the value read now.
   card.querySelector(".btn-approve").addEventListener("click", () => {
-    const steps = [post(id, "approve")];
-    if (card.dataset.dirty === "true") steps.push(() => sendMotivation(id, card));
-    act(card, steps);
+    withTyped(card, id, (typed) => {
+      const goal = goals.get(id);
+      const steps = [];
+      if (!goal || percent(goal.motivation) !== Math.round(typed * 100)) steps.push(patch(id, typed));
+      steps.push(post(id, "approve", { motivation: typed }));
+      return steps;
+    });
   });
-  card.querySelector(".btn-restart").addEventListener("click", () => {
+  const restart = () => withTyped(card, id, (typed) => {
     const steps = [];
-    if (card.dataset.dirty === "true") steps.push(() => sendMotivation(id, card));
+    if (card.dataset.dirty === "true") steps.push(patch(id, typed));
     steps.push(post(id, "restart"));
-    act(card, steps);
+    return steps;
+  });
+  card.querySelector(".btn-restart").addEventListener("click", restart);
+  card.querySelector(".btn-retry").addEventListener("click", restart);
+  card.querySelector(".btn-bring-back").addEventListener("click", () => {
+    withTyped(card, id, (typed) => {
+      if (typed <= 0) {
+        showError(card, "Bring back: give the goal a motivation above 0 %");
+        return null;
+      }
+      return [patch(id, typed)];
+    });
   });
   return card;
 }
 
-function fillCard(card, goal, previous) {
+function fillCard(card, goal, previous, force) {
   card.dataset.status = goal.status;
   card.dataset.goalName = goal.name;
+  if (Number.isInteger(goal.version)) card.dataset.version = String(goal.version);
   card.querySelector(".goal-name").textContent = goal.name;
   card.querySelector(".goal-motivation").textContent = `${percent(goal.motivation)}%`;
-  card.querySelector(".goal-status").textContent = goal.status;
+  card.querySelector(".goal-status").textContent = goal.status === "new" ? "waiting for approval" : goal.status;
   card.querySelector(".goal-source").textContent = goal.source ? `· from tag ${goal.source}` : "";
+  card.querySelector(".goal-reason").textContent = goal.status === "failed" && goal.reason ? `Reason: ${goal.reason}` : "";
   const statusChanged = previous && previous.status !== goal.status;
-  if (card.dataset.dirty !== "true" || statusChanged) {
+  if (force || card.dataset.dirty !== "true" || statusChanged) {
     card.dataset.dirty = "false";
     setInputs(card, percent(goal.motivation));
   }
@@ -131,7 +200,7 @@ function byId(a, b) {
 }
 
 function layout() {
-  const columns = { current: [], completed: [], new: [] };
+  const columns = Object.fromEntries(COLUMNS.map((c) => [c, []]));
   for (const goal of [...goals.values()].sort(byId)) {
     const column = COLUMN_OF_STATUS[goal.status];
     if (column) columns[column].push(cards.get(goal.id));
@@ -143,19 +212,23 @@ function layout() {
     const same = present.length === wanted.length && present.every((el, i) => el === wanted[i]);
     if (!same) for (const card of wanted) list.append(card);
     counts[column].textContent = String(wanted.length);
+    list.closest(".goal-column").dataset.empty = String(wanted.length === 0);
   }
 }
 
-function applyGoal(goal) {
+/** Show `goal`; an older version than the one shown (a late event) is ignored. */
+function applyGoal(goal, { force = false, ordered = true } = {}) {
   if (!goal || goal.id === undefined) return;
   const previous = goals.get(goal.id);
+  if (!force && ordered && previous && Number.isInteger(previous.version) && Number.isInteger(goal.version) && goal.version < previous.version) return;
   goals.set(goal.id, goal);
   let card = cards.get(goal.id);
   if (!card) {
     card = buildCard(goal.id);
     cards.set(goal.id, card);
+    if (document.body.dataset.live === "closed") setButtons(card, false);
   }
-  fillCard(card, goal, previous);
+  fillCard(card, goal, previous, force);
   layout();
 }
 
@@ -171,7 +244,7 @@ function applyAll(list) {
   if (!Array.isArray(list)) return;
   const seen = new Set(list.map((g) => g.id));
   for (const id of [...goals.keys()]) if (!seen.has(id)) removeGoal(id);
-  for (const goal of list) applyGoal(goal);
+  for (const goal of list) applyGoal(goal, { ordered: false }); // a new run may reuse ids
 }
 
 function showClients(count) {

@@ -36,6 +36,7 @@ function dispatch(type, event) {
     return;
   }
   if (event.lastEventId) lastEventId = event.lastEventId;
+  if (document.body.dataset.live !== "open" && source && source.readyState === EventSource.OPEN) setStatus("open", "live");
   for (const fn of handlers.get(type) || []) {
     try {
       fn(data, event);
@@ -48,14 +49,17 @@ function dispatch(type, event) {
 function setStatus(state, text) {
   const el = document.getElementById("live-status");
   if (!el) return;
+  const changed = document.body.dataset.live !== state;
   el.dataset.state = state;
   el.textContent = text;
   document.body.dataset.live = state;
+  // "open" or not: pages disable what needs the server while it cannot be reached.
+  if (changed) window.dispatchEvent(new CustomEvent("dbn:live", { detail: { state } }));
 }
 
 function scheduleReconnect() {
   if (retryTimer !== null) return;
-  setStatus("closed", `reconnecting in ${Math.round(retryMs / 100) / 10} s`);
+  setStatus("closed", `disconnected, retrying in ${Math.round(retryMs / 100) / 10} s`);
   retryTimer = window.setTimeout(() => {
     retryTimer = null;
     open();
@@ -75,7 +79,7 @@ function open() {
     if (source.readyState === EventSource.CLOSED) {
       scheduleReconnect();
     } else {
-      setStatus("connecting", "reconnecting…");
+      setStatus("closed", "disconnected, reconnecting…");
     }
   });
   for (const type of EVENT_TYPES) {
@@ -94,9 +98,10 @@ window.addEventListener("pagehide", () => {
 
 /** An error from the API, carrying the HTTP status and the server's message. */
 export class ApiError extends Error {
-  constructor(status, message) {
+  constructor(status, message, data) {
     super(message);
     this.status = status;
+    this.data = data;
   }
 }
 
@@ -113,14 +118,21 @@ function describeDetail(detail) {
   return JSON.stringify(detail);
 }
 
-/** fetch a JSON API path; `body` is sent as JSON. Resolves to the parsed answer (or null). */
-export async function api(path, { method = "GET", body } = {}) {
-  const init = { method, headers: { Accept: "application/json" } };
+/** fetch a JSON API path; `body` is sent as JSON, `headers` added. Resolves to the parsed
+ * answer (or null); rejects with an ApiError carrying the parsed error body as `data`. */
+export async function api(path, { method = "GET", body, headers = {} } = {}) {
+  const init = { method, headers: { Accept: "application/json", ...headers } };
   if (body !== undefined) {
     init.headers["Content-Type"] = "application/json";
     init.body = JSON.stringify(body);
   }
-  const response = await fetch(path, init);
+  let response;
+  try {
+    response = await fetch(path, init);
+  } catch (err) {
+    setStatus("closed", "disconnected");
+    throw new ApiError(0, "the server cannot be reached", null);
+  }
   const text = await response.text();
   let data = null;
   if (text) {
@@ -132,7 +144,7 @@ export async function api(path, { method = "GET", body } = {}) {
   }
   if (!response.ok) {
     const detail = data && typeof data === "object" && "detail" in data ? data.detail : data;
-    throw new ApiError(response.status, `${response.status}: ${describeDetail(detail)}`);
+    throw new ApiError(response.status, `${response.status}: ${describeDetail(detail)}`, data);
   }
   return data;
 }
