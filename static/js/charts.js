@@ -3,19 +3,25 @@
 // where goals were learned or changed marked by dashed lines (and listed below).
 //
 // Speed (issue 9, item 7): the history comes in one compact request (the last
-// MAX_TICKS ticks as columns, GET /api/history/window); points are stored as {x, y}
-// objects Chart.js reads without parsing (`parsing: false`), lines are decimated to
-// about one point per pixel (LTTB), nothing is animated, and live ticks are only
-// collected, the charts being redrawn at most every REDRAW_MS in an animation frame.
-// Markers are kept per (tick, goal, change), at most MAX_MARKERS of them, newest first
-// in the list; on the chart a label is drawn only where there is room for it.
+// MAX_TICKS ticks as columns, GET /api/history/window), which is already uPlot's data
+// layout (one x array, one array per series). Drawing is what costs (a run that
+// oscillates every tick turns each line into thousands of tall zigzags for the
+// rasteriser), so the energies are drawn as min-max envelopes: the ticks are cut into
+// buckets of about two pixels (aligned to tick numbers, so they do not shift as the
+// window slides), and each behaviour gets its highest and lowest energy per bucket as
+// two thin lines with the band between them filled; with one tick per bucket it is the
+// plain line. uPlot draws that for twenty behaviours in a few milliseconds.
+// Live ticks are only appended to the arrays; the charts are redrawn at most every
+// REDRAW_MS, each in its own animation frame. Markers are kept per (tick, goal, change),
+// at most MAX_MARKERS, newest first in the list; on the chart a label is drawn only where
+// there is room for it.
 //
-// Chart.js draws on a canvas; names reach it as data and are never parsed as HTML. The
-// canvases have a text alternative: the summary table below them.
+// Names reach the canvases as data and the legend and lists as textContent, never as
+// HTML. The canvases' text alternative is the summary table below them.
 
 import { api, clear, element, formatEnergy, on, start } from "./live.js";
 
-/* global Chart */
+/* global uPlot */
 
 const MAX_TICKS = 3000;
 const MAX_MARKERS = 200;
@@ -23,183 +29,240 @@ const REDRAW_MS = 100;
 const SUMMARY_MS = 1000;
 const NONE = "(none)";
 const LABEL_CHARS = 36;
-const LABEL_GAP_PX = 70; // at most one marker label per this many pixels
+const LABEL_GAP_PX = 70; // at most one marker label per this many CSS pixels
 const Y_AXIS_PX = 150; // both charts' y axes get this width, so their ticks line up
+const AXIS = { stroke: "#3d4654", grid: { stroke: "#e3e6eb", width: 1 }, ticks: { stroke: "#c9ced6", width: 1 } };
 
+const energyBox = document.getElementById("energy-chart");
+const selectedBox = document.getElementById("selected-chart");
+const legend = document.getElementById("energy-legend");
 const markerList = document.getElementById("marker-list");
 const markerCount = document.getElementById("marker-count");
 const tickCount = document.getElementById("chart-ticks");
-const selectedBox = document.querySelector(".chart-selected");
 const summaryBody = document.getElementById("chart-summary-body");
 const summaryCaption = document.getElementById("chart-summary-caption");
 
 const colours = new Map(); // behaviour → colour
-const series = new Map(); // behaviour → dataset of the energy chart
-const chosen = new Map(); // behaviour → dataset of the selected chart
+let names = []; // behaviours with an energy column, in order of appearance
+let columns = new Map(); // behaviour → energies aligned with `ticks` (null: not in the network)
+let rowsOf = new Map(); // behaviour → its row in the selected chart
+let rowNames = []; // the selected chart's rows
 let ticks = []; // tick numbers shown, ascending
+let selectedRows = []; // row of the selected behaviour at each tick
 let markers = new Map(); // "tick|goal|change" → {tick, text}
 let lastTick = null;
 let runId = null; // the run shown; another run (a reset) starts the charts again
 let loading = true;
 let buffered = [];
+let seriesChanged = true; // the set of behaviours changed: rebuild the energy chart's series
 
 /** A colour per behaviour, in order of appearance: hues a golden angle apart, two shades
  * dark enough to stand on white (contrast ≥ 3:1 for graphics, WCAG 1.4.11). */
-function colourOf(name) {
+function colourOf(name, alpha = 1) {
   if (name === NONE) return "#6b7684";
   if (!colours.has(name)) {
     const i = colours.size;
-    colours.set(name, `hsl(${Math.round((i * 137.508 + 215) % 360)}, 70%, ${i % 2 ? 30 : 40}%)`);
+    colours.set(name, [Math.round((i * 137.508 + 215) % 360), i % 2 ? 30 : 40]);
   }
-  return colours.get(name);
+  const [hue, light] = colours.get(name);
+  return `hsla(${hue}, 70%, ${light}%, ${alpha})`;
 }
 
-function fixedWidth(scale) {
-  scale.width = Y_AXIS_PX;
+/** Dashed lines at the marked ticks (and, on the energy chart, labels where they fit). */
+function drawMarkers(u, labelled) {
+  const { ctx, bbox } = u;
+  const ratio = window.devicePixelRatio || 1;
+  const visible = [];
+  for (const marker of markers.values()) {
+    const x = u.valToPos(marker.tick, "x", true);
+    if (x >= bbox.left && x <= bbox.left + bbox.width) visible.push([x, marker]);
+  }
+  if (visible.length === 0) return;
+  visible.sort((a, b) => a[0] - b[0]);
+  ctx.save();
+  // Many markers thin out so they never hide the lines behind them.
+  const crowded = visible.length > bbox.width / (8 * ratio);
+  ctx.strokeStyle = crowded ? "rgba(160, 40, 30, 0.25)" : "rgba(160, 40, 30, 0.7)";
+  ctx.lineWidth = ratio;
+  ctx.setLineDash([5 * ratio, 4 * ratio]);
+  ctx.beginPath();
+  for (const [x] of visible) {
+    ctx.moveTo(Math.round(x) + 0.5, bbox.top);
+    ctx.lineTo(Math.round(x) + 0.5, bbox.top + bbox.height);
+  }
+  ctx.stroke();
+  if (labelled) {
+    ctx.fillStyle = "#8e2a1f";
+    ctx.font = `${12 * ratio}px system-ui, sans-serif`;
+    ctx.textBaseline = "top";
+    let lastLabelled = -Infinity;
+    let row = 0;
+    for (const [x, marker] of visible) {
+      if (x - lastLabelled < LABEL_GAP_PX * ratio) continue;
+      lastLabelled = x;
+      let text = marker.text;
+      if (text.length > LABEL_CHARS) text = `${text.slice(0, LABEL_CHARS - 1)}…`;
+      const top = bbox.top + (2 + 14 * (row % 3)) * ratio;
+      const fits = x + 3 * ratio + ctx.measureText(text).width <= bbox.left + bbox.width;
+      ctx.textAlign = fits ? "left" : "right";
+      ctx.fillText(text, fits ? x + 3 * ratio : x - 3 * ratio, top);
+      row += 1;
+    }
+  }
+  ctx.restore();
 }
 
-const markerPlugin = {
-  id: "goalMarkers",
-  afterDatasetsDraw(chart) {
-    const { ctx, chartArea, scales } = chart;
-    if (!chartArea || !scales.x) return;
-    const visible = [];
-    for (const marker of markers.values()) {
-      const x = scales.x.getPixelForValue(marker.tick);
-      if (x >= chartArea.left && x <= chartArea.right) visible.push([x, marker]);
+/** The selected chart's points: one small square per tick, in its behaviour's row. */
+function drawSelected(u) {
+  const { ctx } = u;
+  const ratio = window.devicePixelRatio || 1;
+  const size = Math.max(2, Math.round(3 * ratio));
+  const xs = u.data[0];
+  const ys = u.data[1];
+  ctx.save();
+  let colour = null;
+  for (let i = 0; i < xs.length; i += 1) {
+    const row = ys[i];
+    if (row === null || row === undefined) continue;
+    const fill = colourOf(rowNames[row]);
+    if (fill !== colour) {
+      ctx.fillStyle = fill;
+      colour = fill;
     }
-    if (visible.length === 0) return;
-    visible.sort((a, b) => a[0] - b[0]);
-    ctx.save();
-    // Many markers thin out so they never hide the lines behind them.
-    const crowded = visible.length > chartArea.width / 8;
-    ctx.strokeStyle = crowded ? "rgba(160, 40, 30, 0.25)" : "rgba(160, 40, 30, 0.7)";
-    ctx.lineWidth = 1;
-    ctx.setLineDash([5, 4]);
-    ctx.beginPath();
-    for (const [x] of visible) {
-      ctx.moveTo(Math.round(x) + 0.5, chartArea.top);
-      ctx.lineTo(Math.round(x) + 0.5, chartArea.bottom);
-    }
-    ctx.stroke();
-    if (chart.canvas.id === "energy-chart") {
-      ctx.fillStyle = "#8e2a1f";
-      ctx.font = "12px system-ui, sans-serif";
-      ctx.textBaseline = "top";
-      let lastLabelled = -Infinity;
-      let row = 0;
-      for (const [x, marker] of visible) {
-        if (x - lastLabelled < LABEL_GAP_PX) continue;
-        lastLabelled = x;
-        let text = marker.text;
-        if (text.length > LABEL_CHARS) text = `${text.slice(0, LABEL_CHARS - 1)}…`;
-        const top = chartArea.top + 2 + 14 * (row % 3);
-        const fits = x + 3 + ctx.measureText(text).width <= chartArea.right;
-        ctx.textAlign = fits ? "left" : "right";
-        ctx.fillText(text, fits ? x + 3 : x - 3, top);
-        row += 1;
-      }
-    }
-    ctx.restore();
-  },
-};
+    ctx.fillRect(Math.round(u.valToPos(xs[i], "x", true)) - size / 2, Math.round(u.valToPos(row, "y", true)) - size / 2, size, size);
+  }
+  ctx.restore();
+}
 
-const common = {
-  animation: false,
-  responsive: true,
-  maintainAspectRatio: false,
-  parsing: false,
-  normalized: true,
-  spanGaps: false,
-  interaction: { mode: "nearest", intersect: false, axis: "x" },
-  events: ["click"],
-};
+function sizeOf(box) {
+  return { width: Math.max(200, Math.floor(box.clientWidth)), height: Math.max(160, Math.floor(box.clientHeight)) };
+}
 
-const energyChart = new Chart(document.getElementById("energy-chart"), {
-  type: "line",
-  data: { datasets: [] },
-  options: {
-    ...common,
-    elements: { point: { radius: 0, hitRadius: 0 }, line: { borderWidth: 1.5, tension: 0 } },
-    scales: {
-      x: { type: "linear", title: { display: true, text: "tick" }, ticks: { precision: 0, color: "#3d4654" } },
-      y: { title: { display: true, text: "energy" }, afterFit: fixedWidth, ticks: { color: "#3d4654" } },
-    },
-    plugins: {
-      decimation: { enabled: true, algorithm: "min-max" },
-      legend: { position: "bottom", labels: { boxWidth: 14, boxHeight: 8, color: "#1d2430" } },
-      tooltip: { enabled: false },
-    },
-  },
-  plugins: [markerPlugin],
-});
+function xRange() {
+  return ticks.length ? [ticks[0], Math.max(ticks[ticks.length - 1], ticks[0] + 1)] : [0, 1];
+}
 
-const selectedLabels = [];
+function energyOptions() {
+  return {
+    ...sizeOf(energyBox),
+    legend: { show: false },
+    cursor: { show: false },
+    scales: { x: { time: false, range: xRange }, y: { auto: true } },
+    axes: [
+      { ...AXIS, label: "tick", labelSize: 20 },
+      { ...AXIS, label: "energy", size: Y_AXIS_PX - 20, labelSize: 20 },
+    ],
+    series: [{}, ...names.flatMap((name) => [
+      { label: name, stroke: colourOf(name), width: 1.25, points: { show: false }, spanGaps: false },
+      { label: `${name} (lowest)`, stroke: colourOf(name), width: 1.25, points: { show: false }, spanGaps: false },
+    ])],
+    bands: names.map((name, i) => ({ series: [2 * i + 1, 2 * i + 2], fill: colourOf(name, 0.3) })),
+    hooks: { draw: [(u) => drawMarkers(u, true)] },
+  };
+}
 
-const selectedChart = new Chart(document.getElementById("selected-chart"), {
-  type: "scatter",
-  data: { datasets: [] },
-  options: {
-    ...common,
-    elements: { point: { radius: 2.5, borderWidth: 0, hitRadius: 0 } },
-    scales: {
-      x: { type: "linear", title: { display: true, text: "tick" }, ticks: { precision: 0, color: "#3d4654" } },
-      y: {
-        type: "linear",
-        min: -0.5,
-        max: 0.5,
-        reverse: true,
-        title: { display: true, text: "selected" },
-        afterFit: fixedWidth,
-        // One tick per behaviour row, named (the rows are numbered 0, 1, …).
-        afterBuildTicks: (scale) => { scale.ticks = selectedLabels.map((_, i) => ({ value: i })); },
-        ticks: {
-          autoSkip: false,
-          color: "#3d4654",
-          callback: (value) => (Number.isInteger(value) ? selectedLabels[value] ?? "" : ""),
-        },
+function selectedOptions() {
+  return {
+    ...sizeOf(selectedBox),
+    legend: { show: false },
+    cursor: { show: false },
+    scales: { x: { time: false, range: xRange }, y: { dir: -1, range: () => [-0.5, Math.max(rowNames.length, 1) - 0.5] } },
+    axes: [
+      { ...AXIS, label: "tick", labelSize: 20 },
+      {
+        ...AXIS,
+        label: "selected",
+        size: Y_AXIS_PX - 20,
+        labelSize: 20,
+        splits: () => rowNames.map((_, i) => i),
+        values: (_u, splits) => splits.map((i) => rowNames[i] ?? ""),
       },
-    },
-    plugins: { legend: { display: false }, tooltip: { enabled: false } },
-  },
-  plugins: [markerPlugin],
-});
+    ],
+    series: [{}, { label: "selected", stroke: "transparent", paths: () => null, points: { show: false } }],
+    hooks: { draw: [(u) => drawMarkers(u, false), drawSelected] },
+  };
+}
+
+let energyChart = null;
+let selectedChart = null;
+
+/** [bucket ticks, highest of behaviour 1, lowest of behaviour 1, …] for the chart. */
+function energyData() {
+  const plotPx = Math.max(100, energyBox.clientWidth - Y_AXIS_PX);
+  const span = ticks.length ? ticks[ticks.length - 1] - ticks[0] + 1 : 1;
+  const size = Math.max(1, Math.ceil(span / (plotPx / 2)));
+  const xs = [];
+  const starts = []; // index in `ticks` where each bucket starts
+  for (let i = 0; i < ticks.length; i += 1) {
+    const bucket = Math.floor(ticks[i] / size);
+    if (xs.length === 0 || Math.floor(xs[xs.length - 1] / size) !== bucket) {
+      xs.push(ticks[i]);
+      starts.push(i);
+    }
+  }
+  starts.push(ticks.length);
+  const data = [xs];
+  for (const name of names) {
+    const column = columns.get(name);
+    const hi = new Array(xs.length);
+    const lo = new Array(xs.length);
+    for (let b = 0; b < xs.length; b += 1) {
+      let max = null;
+      let min = null;
+      for (let i = starts[b]; i < starts[b + 1]; i += 1) {
+        const v = column[i];
+        if (v === null) continue;
+        if (max === null || v > max) max = v;
+        if (min === null || v < min) min = v;
+      }
+      hi[b] = max;
+      lo[b] = min;
+    }
+    data.push(hi, lo);
+  }
+  document.body.dataset.bucketTicks = String(size);
+  return data;
+}
+
+function buildEnergyChart() {
+  if (energyChart) energyChart.destroy();
+  energyChart = new uPlot(energyOptions(), energyData(), energyBox);
+  seriesChanged = false;
+  showLegend();
+}
+
+function showLegend() {
+  clear(legend);
+  for (const name of names) {
+    const li = element("li");
+    const swatch = element("span", { className: "legend-swatch", attrs: { "aria-hidden": "true" } });
+    swatch.style.background = colourOf(name);
+    li.append(swatch, document.createTextNode(name));
+    legend.append(li);
+  }
+}
+
+selectedChart = new uPlot(selectedOptions(), [ticks, selectedRows], selectedBox);
+buildEnergyChart();
+
+new ResizeObserver(() => {
+  energyChart.setSize(sizeOf(energyBox));
+  selectedChart.setSize(sizeOf(selectedBox));
+}).observe(document.querySelector(".page-charts"));
+
 window.dbnCharts = {
-  energy: energyChart,
-  selected: selectedChart,
   markers: () => [...markers.values()].map((m) => ({ tick: m.tick, text: m.text })),
+  /** behaviour → the first tick it has an energy in the window (null: none). */
+  firstTicks: () => Object.fromEntries(names.map((n) => {
+    const column = columns.get(n);
+    const i = column.findIndex((v) => v !== null);
+    return [n, i < 0 ? null : ticks[i]];
+  })),
+  selectedNames: () => [...rowNames],
+  firstTick: () => (ticks.length ? ticks[0] : null),
+  redraws: 0,
+  charts: () => ({ energy: energyChart, selected: selectedChart }),
 };
-
-function datasetFor(name) {
-  let dataset = series.get(name);
-  if (!dataset) {
-    const colour = colourOf(name);
-    dataset = { label: name, data: [], borderColor: colour, backgroundColor: colour, indexAxis: "x" };
-    series.set(name, dataset);
-    energyChart.data.datasets.push(dataset);
-  }
-  return dataset;
-}
-
-function chosenFor(name) {
-  let dataset = chosen.get(name);
-  if (!dataset) {
-    const colour = colourOf(name);
-    selectedLabels.push(name);
-    dataset = { label: name, data: [], backgroundColor: colour, row: selectedLabels.length - 1 };
-    chosen.set(name, dataset);
-    selectedChart.data.datasets.push(dataset);
-    selectedChart.options.scales.y.max = selectedLabels.length - 0.5;
-    selectedBox.style.height = `${Math.max(200, selectedLabels.length * 24 + 70)}px`;
-  }
-  return dataset;
-}
-
-function listMarker(marker) {
-  const li = element("li", { text: `tick ${marker.tick}: ${marker.text}`, attrs: { "data-tick": marker.tick } });
-  markerList.prepend(li);
-  while (markerList.children.length > MAX_MARKERS) markerList.lastElementChild.remove();
-}
 
 function addMarker(tick, goal, change, text) {
   if (typeof tick !== "number" || !text) return;
@@ -208,44 +271,51 @@ function addMarker(tick, goal, change, text) {
   const marker = { tick, text };
   markers.set(key, marker);
   if (markers.size > MAX_MARKERS) markers.delete(markers.keys().next().value);
-  listMarker(marker);
+  markerList.prepend(element("li", { text: `tick ${tick}: ${text}`, attrs: { "data-tick": tick } }));
+  while (markerList.children.length > MAX_MARKERS) markerList.lastElementChild.remove();
 }
 
-function dropOldest() {
-  const excess = ticks.length - MAX_TICKS;
-  if (excess <= 0) return;
-  const oldest = ticks[excess - 1];
-  ticks = ticks.slice(excess);
-  const keep = (data) => {
-    let i = 0;
-    while (i < data.length && data[i].x <= oldest) i += 1;
-    if (i > 0) data.splice(0, i);
-  };
-  for (const dataset of series.values()) keep(dataset.data);
-  for (const dataset of chosen.values()) keep(dataset.data);
+function rowOf(name) {
+  if (!rowsOf.has(name)) {
+    rowsOf.set(name, rowNames.length);
+    rowNames.push(name);
+    selectedBox.style.height = `${Math.max(200, rowNames.length * 22 + 60)}px`;
+  }
+  return rowsOf.get(name);
 }
 
-/** Add one tick (number, selected name, {behaviour: energy}) to both charts. */
+/** Add one tick (number, selected name, {behaviour: energy}) to both charts' data. */
 function addTick(tick, selected, energies) {
   if (!Number.isFinite(tick)) return;
   // Ticks already shown (a live tick that the history also had) are skipped; a reset
   // is noticed by the snapshot the service sends after it (another run_id).
   if (lastTick !== null && tick <= lastTick) return;
   lastTick = tick;
+  const at = ticks.length;
   ticks.push(tick);
   for (const name in energies) {
-    const value = energies[name];
-    datasetFor(name).data.push({ x: tick, y: value === null ? NaN : value });
-  }
-  for (const [name, dataset] of series) {
-    if (!(name in energies)) {
-      const data = dataset.data;
-      if (data.length && !Number.isNaN(data[data.length - 1].y)) data.push({ x: tick, y: NaN });
+    if (!columns.has(name)) {
+      colourOf(name);
+      names.push(name);
+      columns.set(name, new Array(at).fill(null));
+      seriesChanged = true;
     }
   }
+  for (const [name, column] of columns) {
+    const value = energies[name];
+    column.push(typeof value === "number" ? value : null);
+  }
   const name = selected ?? NONE;
-  const dataset = chosenFor(name);
-  dataset.data.push({ x: tick, y: dataset.row });
+  colourOf(name);
+  selectedRows.push(rowOf(name));
+}
+
+function dropOldest() {
+  const excess = ticks.length - MAX_TICKS;
+  if (excess <= 0) return;
+  ticks.splice(0, excess);
+  selectedRows.splice(0, excess);
+  for (const column of columns.values()) column.splice(0, excess);
 }
 
 function describeChange(change) {
@@ -267,13 +337,11 @@ function redrawNow() {
   redrawTimer = null;
   lastRedraw = performance.now();
   dropOldest();
-  // Both charts show the same ticks, one above the other.
-  for (const chart of [energyChart, selectedChart]) {
-    chart.options.scales.x.min = ticks.length ? ticks[0] : undefined;
-    chart.options.scales.x.max = ticks.length ? ticks[ticks.length - 1] : undefined;
-  }
-  energyChart.update("none");
-  selectedChart.update("none");
+  if (seriesChanged) buildEnergyChart();
+  else energyChart.setData(energyData());
+  // The other chart in the next frame, so no frame carries both redraws.
+  window.requestAnimationFrame(() => selectedChart.setData([ticks, selectedRows]));
+  window.dbnCharts.redraws += 1;
   tickCount.textContent = String(ticks.length);
   markerCount.textContent = String(markers.size);
   document.body.dataset.chartTicks = String(ticks.length);
@@ -296,50 +364,52 @@ function summarySoon() {
 }
 
 /** The charts as text: per behaviour its latest, lowest and highest energy in the window
- * and how many of its ticks it was selected. */
+ * and at how many of its ticks it was selected. */
 function showSummary() {
   summaryTimer = null;
-  const first = ticks.length ? ticks[0] : null;
   summaryCaption.textContent = ticks.length
-    ? `Ticks ${first} to ${lastTick} (${ticks.length} ticks), one row per behaviour.`
+    ? `Ticks ${ticks[0]} to ${lastTick} (${ticks.length} ticks), one row per behaviour.`
     : "No ticks yet.";
+  const times = new Array(rowNames.length).fill(0);
+  for (const row of selectedRows) times[row] += 1;
   const rows = [];
-  for (const [name, dataset] of series) {
+  for (const name of new Set([...names, ...rowNames])) {
+    const column = columns.get(name) || [];
     let min = Infinity;
     let max = -Infinity;
-    let latest = NaN;
-    for (const p of dataset.data) {
-      if (Number.isNaN(p.y)) continue;
-      if (p.y < min) min = p.y;
-      if (p.y > max) max = p.y;
+    for (const v of column) {
+      if (v === null) continue;
+      if (v < min) min = v;
+      if (v > max) max = v;
     }
-    const tail = dataset.data[dataset.data.length - 1];
-    if (tail && tail.x === lastTick) latest = tail.y;
-    const times = chosen.has(name) ? chosen.get(name).data.length : 0;
-    rows.push([name, latest, min, max, times]);
+    const latest = column.length ? column[column.length - 1] : null;
+    rows.push([name, latest, min, max, rowsOf.has(name) ? times[rowsOf.get(name)] : 0]);
   }
   rows.sort((a, b) => b[4] - a[4]);
   clear(summaryBody);
-  for (const [name, latest, min, max, times] of rows) {
+  for (const [name, latest, min, max, count] of rows) {
     const tr = element("tr");
     tr.append(element("th", { text: name, attrs: { scope: "row" } }));
-    for (const value of [latest, min, max]) tr.append(element("td", { text: formatEnergy(Number.isFinite(value) ? value : NaN), className: "num" }));
-    tr.append(element("td", { text: times, className: "num" }));
+    for (const value of [latest, min, max]) {
+      tr.append(element("td", { text: typeof value === "number" && Number.isFinite(value) ? formatEnergy(value) : "–", className: "num" }));
+    }
+    tr.append(element("td", { text: count, className: "num" }));
     summaryBody.append(tr);
   }
 }
 
 function restart() {
-  series.clear();
-  chosen.clear();
   colours.clear();
-  selectedLabels.length = 0;
-  energyChart.data.datasets = [];
-  selectedChart.data.datasets = [];
+  names = [];
+  columns = new Map();
+  rowsOf = new Map();
+  rowNames = [];
   ticks = [];
+  selectedRows = [];
   markers = new Map();
   clear(markerList);
   lastTick = null;
+  seriesChanged = true;
 }
 
 function goalText(data) {
@@ -354,13 +424,16 @@ async function loadHistory() {
   try {
     const [runner, window_] = await Promise.all([api("/api/runner"), api(`/api/history/window?last=${MAX_TICKS}`)]);
     if (runner && runner.run_id !== undefined) runId = runner.run_id;
-    const { ticks: numbers, names, selected, energies } = window_;
-    const columns = Object.entries(energies);
-    for (let i = 0; i < numbers.length; i += 1) {
-      const row = {};
-      for (const [name, column] of columns) if (column[i] !== null) row[name] = column[i];
-      addTick(numbers[i], selected[i] === null ? null : names[selected[i]], row);
+    const count = window_.ticks.length;
+    ticks = [...window_.ticks];
+    lastTick = count ? ticks[count - 1] : null;
+    for (const [name, column] of Object.entries(window_.energies)) {
+      colourOf(name);
+      names.push(name);
+      columns.set(name, column);
     }
+    selectedRows = window_.selected.map((i) => rowOf(i === null ? NONE : window_.names[i]));
+    seriesChanged = true;
     for (const change of window_.goal_changes) addChange(change, Number(change.tick));
   } catch (err) {
     console.error("dbn: history", err);
