@@ -3,7 +3,7 @@
 // Also on every page: the banner of goals waiting for approval, and, while the server
 // cannot be reached, every control disabled and the runner state shown as unknown.
 
-import { api, clear, element, on } from "./live.js";
+import { api, clear, element, on, onNextFrame, throttle } from "./live.js";
 
 const tickNumber = document.getElementById("tick-number");
 const runnerState = document.getElementById("runner-state");
@@ -120,8 +120,11 @@ document.getElementById("speed-form").addEventListener("submit", (event) => {
 
 on("snapshot", (data) => showRunner(data.runner));
 on("runner", (data) => showRunner(data));
+// The tick number changes up to 1 000 times a second: written at most every 200 ms, in
+// a frame (each write repaints the header).
+const showTickNumber = throttle(onNextFrame((tick) => { tickNumber.textContent = String(tick); }), 200);
 on("tick", (data) => {
-  if (typeof data.tick === "number") tickNumber.textContent = String(data.tick);
+  if (typeof data.tick === "number") showTickNumber(data.tick);
 });
 
 // --- goals waiting for approval (every page) --------------------------------------

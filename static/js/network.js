@@ -7,7 +7,8 @@
 // successor and conflictor links are drawn but do not move anything. The layout is
 // deterministic (nodes and links sorted by id) and is run only when the network's
 // structure changes; positions are kept in localStorage by structure, so a reload or a
-// tick never moves a node. Energies are updated in place, at most every ENERGY_MS.
+// tick never moves a node. Energies are updated in place, at most every ENERGY_MS, and a
+// node only when its shown label changes.
 //
 // Labels keep at least MIN_LABEL_PX on screen at any zoom (their model size grows as
 // the view zooms out). Search, filter by goal and focus on a behaviour's neighbours fade
@@ -30,7 +31,7 @@ const LINK_STYLE = {
   protected_goal: { color: "#7a3b98", line: "dashed" },
 };
 const MIN_LABEL_PX = 12;
-const ENERGY_MS = 250;
+const ENERGY_MS = 500;
 const TAGS_MS = 3000;
 const STORE_KEY = "dbn.network.positions";
 const STORE_KEEP = 8;
@@ -326,7 +327,11 @@ function updateShares() {
   const nodes = cy.nodes('[kind = "behaviour"]');
   let max = 0;
   nodes.forEach((n) => { max = Math.max(max, Math.abs(n.data("energy") || 0)); });
-  nodes.forEach((n) => n.data("share", max > 0 ? Math.max(n.data("energy") || 0, 0) / max : 0));
+  // In steps of 5 %, so a tiny change of energy restyles nothing.
+  nodes.forEach((n) => {
+    const share = max > 0 ? Math.round((20 * Math.max(n.data("energy") || 0, 0)) / max) / 20 : 0;
+    if (n.data("share") !== share) n.data("share", share);
+  });
 }
 
 function markExecutable() {
@@ -337,8 +342,8 @@ function markExecutable() {
     });
   });
   for (const [id, row] of rows) {
-    const node = cy.getElementById(id);
-    row.state.textContent = stateText(node);
+    const text = stateText(cy.getElementById(id));
+    if (row.state.textContent !== text) row.state.textContent = text;
   }
 }
 
@@ -349,7 +354,7 @@ function setSelected(name) {
     if (now !== null) cy.getElementById(nodeId("behaviour", now)).addClass("selected");
   }
   selected = now;
-  selectedLabel.textContent = selected ?? "none";
+  if (selectedLabel.textContent !== (selected ?? "none")) selectedLabel.textContent = selected ?? "none";
 }
 
 function showEnergies(energies) {
@@ -357,8 +362,10 @@ function showEnergies(energies) {
   cy.batch(() => {
     for (const [name, energy] of Object.entries(energies)) {
       const node = cy.getElementById(nodeId("behaviour", name));
-      if (node.empty() || node.data("energy") === energy) continue;
-      node.data({ energy, label: label(name, "behaviour", energy) });
+      if (node.empty()) continue;
+      const text = label(name, "behaviour", energy);
+      if (node.data("label") === text) continue;
+      node.data({ energy, label: text });
       const row = rows.get(node.id());
       if (row) row.energy.textContent = formatEnergy(energy);
     }
