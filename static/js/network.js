@@ -2,12 +2,15 @@
 // cytoscape.js (figure 4-3 style).
 //
 // Layout: layered and rooted at the goals (dagre, left to right): goal → the behaviours
-// that achieve it → their predecessors → …, each proposition next to the behaviour it
-// enables. Only the goal, predecessor and (reversed) environment links rank the nodes;
-// successor and conflictor links are drawn but do not move anything. The layout is
-// deterministic (nodes and links sorted by id) and is run only when the network's
-// structure changes; positions are kept in localStorage by structure, so a reload or a
-// tick never moves a node. Energies are updated in place, at most every ENERGY_MS, and a
+// that achieve it → the behaviours that add what those need → …, each precondition
+// next to the behaviour that needs it. The nodes (goals, behaviours and every
+// precondition of a behaviour) and the ranking relations come from the behaviours'
+// lists, not from the links active at a tick, so they change only with the structure;
+// the active links are drawn on top and follow the world state (the network is fetched
+// again, at most every LINKS_MS, when the true propositions change). The layout is
+// deterministic (nodes and relations sorted by id) and is run only when the set of nodes
+// changes; positions are kept in localStorage by that set, so a reload or a tick never
+// moves a node. Energies are updated in place, at most every ENERGY_MS, and a
 // node only when its shown label changes.
 //
 // Labels keep at least MIN_LABEL_PX on screen at any zoom (their model size grows as
@@ -33,6 +36,7 @@ const LINK_STYLE = {
 const MIN_LABEL_PX = 12;
 const ENERGY_MS = 500;
 const TAGS_MS = 3000;
+const LINKS_MS = 1000;
 const STORE_KEY = "dbn.network.positions";
 const STORE_KEEP = 8;
 
@@ -228,21 +232,29 @@ function computeLayout(nodes, rankingLinks) {
   return positions;
 }
 
-/** Edges that rank the nodes: goal → achiever, predecessor A → B, and behaviour →
- * proposition (an environment link reversed), so propositions sit beside their users. */
-function rankingLinks(all) {
+/** Edges that rank the nodes: goal → achiever (its goal links), A → B when B adds a
+ * precondition of A (a predecessor link whenever that precondition is false), and
+ * behaviour → each of its preconditions, so propositions sit beside their users. */
+function rankingLinks(all, nodes) {
   const out = [];
   const seen = new Set();
-  for (const link of all) {
-    if (!RANKING.has(link.type)) continue;
-    const sourceKind = LINK_SOURCE_KIND[link.type] || "behaviour";
-    let source = nodeId(sourceKind, link.source);
-    let target = nodeId("behaviour", link.target);
-    if (link.type === "environment") [source, target] = [target, source];
+  const add = (source, target) => {
     const id = `${source}>${target}`;
-    if (source === target || seen.has(id)) continue;
+    if (source === target || seen.has(id) || !nodes.has(source) || !nodes.has(target)) return;
     seen.add(id);
     out.push({ id, source, target });
+  }
+  for (const link of all) {
+    if (!RANKING.has(link.type) || link.type === "environment") continue;
+    add(nodeId(LINK_SOURCE_KIND[link.type] || "behaviour", link.source), nodeId("behaviour", link.target));
+  }
+  const inNetwork = [...nodes.values()].filter((n) => n.kind === "behaviour").map((n) => n.name).sort();
+  for (const a of inNetwork) {
+    const pre = new Set((behaviours.get(a)?.preconditions || []).map(String));
+    for (const x of pre) add(nodeId("behaviour", a), nodeId("proposition", x));
+    for (const b of inNetwork) {
+      if ((behaviours.get(b)?.add || []).some((x) => pre.has(String(x)))) add(nodeId("behaviour", a), nodeId("behaviour", b));
+    }
   }
   return out;
 }
@@ -259,22 +271,27 @@ function showNetwork(network) {
     wanted.set(nodeId(kind, node.id), { id: nodeId(kind, node.id), name: String(node.id), kind, energy: node.energy });
   }
   links = Array.isArray(network.links) ? network.links : [];
+  const want = (kind, name) => {
+    const id = nodeId(kind, name);
+    if (!wanted.has(id)) wanted.set(id, { id, name: String(name), kind, energy: undefined });
+  };
+  for (const node of [...wanted.values()]) {
+    if (node.kind !== "behaviour") continue;
+    for (const x of behaviours.get(node.name)?.preconditions || []) want("proposition", String(x));
+  }
   for (const link of links) {
-    const sourceKind = LINK_SOURCE_KIND[link.type] || "behaviour";
-    for (const [kind, name] of [[sourceKind, link.source], ["behaviour", link.target]]) {
-      const id = nodeId(kind, name);
-      if (!wanted.has(id)) wanted.set(id, { id, name: String(name), kind, energy: undefined });
-    }
+    want(LINK_SOURCE_KIND[link.type] || "behaviour", link.source);
+    want("behaviour", link.target);
   }
   const edges = new Map(links.map((l) => [edgeId(l), l]));
-  const key = [...[...wanted.keys()].sort(), "|", ...[...edges.keys()].sort()].join("\n");
+  const key = [...wanted.keys()].sort().join("\n");
   const changed = key !== structure;
   structure = key;
   let positions = null;
   if (changed) {
     positions = storedPositions(key);
     if (!positions) {
-      positions = computeLayout(wanted.values(), rankingLinks(links));
+      positions = computeLayout(wanted.values(), rankingLinks(links, wanted));
       storePositions(key, positions);
     }
   }
@@ -667,11 +684,14 @@ on("snapshot", (data) => {
   }
   refreshTags();
 });
-on("network", (data) => {
+// A new structure: the behaviours' lists first (they place the nodes), then the drawing.
+on("network", async (data) => {
+  await refreshBehaviours();
   showNetwork(data);
-  refreshBehaviours();
   refreshTags();
 });
+const refreshLinksSoon = throttle(refreshNetwork, LINKS_MS);
+let truthKey = null;
 
 // Ticks only update energies, the selected and executable marks, in place, at most
 // every ENERGY_MS with the latest tick: no layout, no rebuilt element.
@@ -697,10 +717,14 @@ on("tick", (data) => {
   pendingEnergies = data;
   showTick();
   refreshTagsSoon();
+  // The active links follow the world state; the network event only says when the
+  // structure changed.
+  const key = Array.isArray(data.state) ? data.state.join("\n") : null;
+  if (key !== null && truthKey !== null && key !== truthKey) refreshLinksSoon();
+  truthKey = key;
 });
 
 api("/api/state").then(showPropositions, () => {});
-refreshBehaviours();
-refreshNetwork();
+refreshBehaviours().then(refreshNetwork);
 refreshTags();
 start();

@@ -21,7 +21,8 @@ DISCOVERY_TIMEOUT_MS = 30_000
 
 
 def card(page: Page, column: str, name: str) -> Any:
-    """The goal card called `name` in the column `column` (current, completed, new)."""
+    """The goal card called `name` in the column `column` (current, new, failed,
+    cancelled, completed)."""
     return page.locator(f"#{column}-goals .goal-card").filter(
         has=page.locator(".goal-name", has_text=name)
     )
@@ -41,7 +42,7 @@ def test_goals_page_when_bake_cake_is_found_then_motivation_changes_reach_every_
     # The tag is read: the new goal waits for approval in both browsers (figure 3-6).
     found = card(first, "new", "Bake Cake")
     expect(found).to_be_visible(timeout=DISCOVERY_TIMEOUT_MS)
-    expect(found.locator(".goal-status")).to_have_text("new")
+    expect(found.locator(".goal-status")).to_have_text("waiting for approval")
     expect(card(second, "new", "Bake Cake")).to_be_visible()
     first.locator("#btn-pause").click()
     expect(first.locator("#runner-state")).to_have_text("paused")
@@ -83,10 +84,7 @@ def test_goals_page_when_bake_cake_is_found_then_motivation_changes_reach_every_
     expect(done.locator(".btn-cancel")).to_be_hidden()
     expect(charts.locator("#marker-list li", has_text="Bake Cake completed")).to_have_count(1)
     # The goal's behaviours took part from the change on (a new goal's behaviours wait).
-    first_ticks = charts.evaluate(
-        "() => Object.fromEntries(window.dbnCharts.energy.data.datasets"
-        ".map((d) => [d.label, d.data.length ? d.data[0].x : null]))"
-    )
+    first_ticks = charts.evaluate("() => window.dbnCharts.firstTicks()")
     assert {"Explore", "Go to Kitchen", "Heat Oven", "Bake"} <= set(first_ticks)
     assert all(first_ticks[name] > tick for name in ("Go to Kitchen", "Heat Oven", "Bake"))
     first.locator("#btn-pause").click()
@@ -105,7 +103,7 @@ def test_goals_page_when_bake_cake_is_found_then_motivation_changes_reach_every_
     expect(charts.locator("#marker-list li", has_text="Bake Cake restarted")).to_have_count(1)
 
 
-def test_goals_page_when_a_goal_is_cancelled_then_it_waits_among_new_goals_until_motivated(
+def test_goals_page_when_a_goal_is_cancelled_then_it_waits_in_its_section_until_brought_back(
     live_server: Any, open_page: Any, scenarios: Any
 ) -> None:
     server = live_server(scenarios.kitchen(world_map=scenarios.HALL), tick_rate=20)
@@ -116,12 +114,19 @@ def test_goals_page_when_a_goal_is_cancelled_then_it_waits_among_new_goals_until
     expect(page.locator("#runner-state")).to_have_text("paused")
 
     explore.locator(".btn-cancel").click()
-    cancelled = card(page, "new", "Explore")
+    cancelled = card(page, "cancelled", "Explore")
     expect(cancelled.locator(".goal-status")).to_have_text("cancelled")
     expect(page.locator('[data-count="current"]')).to_have_text("0")
+    expect(page.locator('[data-count="cancelled"]')).to_have_text("1")
+    expect(card(page, "new", "Explore")).to_have_count(0)
+    expect(cancelled.locator(".btn-update")).to_be_hidden()
 
+    # "Bring back" needs a motivation above 0; then the goal is active again (§3.5).
+    cancelled.locator(".goal-number").fill("0")
+    cancelled.locator(".btn-bring-back").click()
+    expect(cancelled.locator(".goal-error")).to_contain_text("above 0")
     cancelled.locator(".goal-number").fill("35")
-    cancelled.locator(".btn-update").click()
+    cancelled.locator(".btn-bring-back").click()
     back = card(page, "current", "Explore")
     expect(back.locator(".goal-motivation")).to_have_text("35%")
     goal = server.goal("Explore")

@@ -43,6 +43,7 @@ def graph_names(page: Page, selector: str) -> list[str]:
 
 def click_node(page: Page, node_id: str) -> None:
     """Click a cytoscape node where it is drawn."""
+    page.wait_for_function("(id) => window.dbnGraph.getElementById(id).nonempty()", arg=node_id)
     box = page.locator("#graph").bounding_box()
     assert box is not None
     x, y = page.evaluate(
@@ -103,6 +104,8 @@ def test_network_page_when_the_robot_learns_then_the_graph_grows_and_follows_eac
     live_server: Any, open_page: Any, scenarios: Any, screenshot_dir: Path
 ) -> None:
     server = live_server(scenarios.kitchen(world_map=scenarios.HALL), tick_rate=10)
+    server.api("POST", "/api/runner/pause")  # before the kitchen is found
+    assert [g["name"] for g in server.api("GET", "/api/goals")] == ["Explore"]
     page = open_page(server.url + "/network")
     page.wait_for_function("() => window.dbnGraph.getElementById('behaviour:Explore').nonempty()")
     assert graph_names(page, '[kind = "goal"]') == ["Explore"]
@@ -111,13 +114,15 @@ def test_network_page_when_the_robot_learns_then_the_graph_grows_and_follows_eac
         "() => window.dbnGraph.edges('[type = \"goal\"]').map((e) =>"
         " [e.source().id(), e.target().id(), e.style('line-color')])"
     )
-    assert goal_link == [["goal:Explore", "behaviour:Explore", "rgb(230,126,34)"]]
+    assert goal_link == [["goal:Explore", "behaviour:Explore", "rgb(179,90,0)"]]
     environment_style = page.evaluate(
         "() => window.dbnGraph.edges('[type = \"environment\"]').style('line-style')"
     )
     assert environment_style == "dotted"
 
     # Energies and the selected behaviour follow the ticks.
+    server.api("POST", "/api/runner/resume")
+    wait_body_above(page, "tick", 0)
     tick = body_number(page, "tick")
     wait_body_above(page, "tick", tick)
     selected = page.locator("#network-selected").text_content()
@@ -137,7 +142,7 @@ def test_network_page_when_the_robot_learns_then_the_graph_grows_and_follows_eac
 
     click_node(page, "behaviour:Explore")
     expect(page.locator("#details-name")).to_have_text("Explore")
-    expect(page.locator("#details-pre")).to_have_text("Unexplored")
+    expect(page.locator("#details-pre")).to_have_text(re.compile(r"^Unexplored \((true|false)\)$"))
     expect(page.locator("#details-add")).to_have_text("Explored")
     expect(page.locator("#details-action")).to_contain_text("explore")
     rows = page.locator("#details-contributions tr")
@@ -164,7 +169,7 @@ def test_network_page_when_the_robot_learns_then_the_graph_grows_and_follows_eac
 def test_map_page_when_the_robot_moves_then_robot_path_and_explored_cells_are_drawn(
     live_server: Any, open_page: Any, scenarios: Any, screenshot_dir: Path
 ) -> None:
-    server = live_server(scenarios.kitchen(world_map=scenarios.HALL), tick_rate=10)
+    server = live_server(scenarios.kitchen(world_map=scenarios.HALL), tick_rate=4)
     page = open_page(server.url + "/map")
     wait_body_above(page, "explored", 0)
     explored = body_number(page, "explored")
@@ -216,9 +221,7 @@ def test_controls_when_paused_stepped_sped_up_and_reset_then_runner_and_charts_f
     page.locator("#btn-step").click()
     expect(page.locator("#tick-number")).to_have_text(str(tick + 1))
     expect(page.locator("#chart-ticks")).to_have_text(str(tick + 1))
-    assert page.evaluate(
-        "() => window.dbnCharts.selected.options.scales.y.labels.includes('Explore')"
-    )
+    assert "Explore" in page.evaluate("() => window.dbnCharts.selectedNames()")
 
     page.locator("#speed-input").fill("25")
     page.locator("#btn-speed").click()
@@ -230,6 +233,15 @@ def test_controls_when_paused_stepped_sped_up_and_reset_then_runner_and_charts_f
     run = server.api("GET", "/api/runner")["run_id"]
     page.locator("#seed-input").fill("7")
     page.locator("#btn-reset").click()
+    # Reset asks first: keeping the run changes nothing.
+    dialog = page.locator("#reset-dialog")
+    expect(dialog).to_be_visible()
+    expect(dialog).to_contain_text("seed 7")
+    page.locator("#reset-cancel").click()
+    expect(dialog).to_be_hidden()
+    assert server.api("GET", "/api/runner")["run_id"] == run
+    page.locator("#btn-reset").click()
+    page.locator("#reset-confirm").click()
     runner = server.wait_for(
         lambda: (r := server.api("GET", "/api/runner"))["run_id"] != run and r, "a new run", 10
     )
@@ -243,9 +255,9 @@ def test_controls_when_paused_stepped_sped_up_and_reset_then_runner_and_charts_f
 
 
 def test_pages_when_the_service_restarts_then_they_reconnect_and_the_run_goes_on(
-    live_server: Any, open_page: Any, scenarios: Any
+    live_server: Any, open_page: Any, scenarios: Any, screenshot_dir: Path
 ) -> None:
-    server = live_server(scenarios.kitchen(world_map=scenarios.HALL), tick_rate=10)
+    server = live_server(scenarios.kitchen(world_map=scenarios.HALL), tick_rate=4)
     goals = open_page(server.url + "/")
     charts = open_page(server.url + "/charts")
     explore = goals.locator("#current-goals .goal-card").filter(has_text="Explore")
@@ -256,14 +268,25 @@ def test_pages_when_the_service_restarts_then_they_reconnect_and_the_run_goes_on
 
     server.stop()
     expect(goals.locator("#live-status")).not_to_have_attribute("data-state", "open")
+    # While the server is away: "disconnected", the runner state unknown, controls off.
+    expect(goals.locator("#live-status")).to_contain_text("disconnected")
+    expect(goals.locator("#runner-state")).to_have_text("unknown (disconnected)")
+    for control in ("#btn-pause", "#btn-resume", "#btn-step", "#btn-reset", "#btn-speed"):
+        expect(goals.locator(control)).to_be_disabled()
+    expect(explore.locator(".btn-update")).to_be_disabled()
+    expect(charts.locator("#btn-step")).to_be_disabled()
+    goals.screenshot(path=screenshot_dir / "goals-disconnected.png")
     shown = body_number(charts, "lastTick")
     server.start()
     expect(goals.locator("#live-status")).to_have_attribute("data-state", "open", timeout=30_000)
+    expect(goals.locator("#btn-step")).to_be_enabled()
+    expect(explore.locator(".btn-update")).to_be_enabled()
+    expect(goals.locator("#runner-state")).to_have_text("running")
     expect(charts.locator("#live-status")).to_have_attribute("data-state", "open", timeout=30_000)
     expect(goals.locator("#client-count")).to_have_text("2")
 
     # The same run continues: the motivation kept, the charts carry on from their ticks.
     expect(explore.locator(".goal-motivation")).to_have_text("40%")
     wait_body_above(charts, "lastTick", shown + 2)
-    kept = charts.evaluate("() => window.dbnCharts.selected.data.datasets[0].data[0].x")
+    kept = charts.evaluate("() => window.dbnCharts.firstTick()")
     assert kept == 1
