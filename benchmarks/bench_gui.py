@@ -5,8 +5,9 @@ run reach `--window` ticks at full speed, then sets `--rate` ticks per second an
 measures, in Playwright-driven Chromium (Debian's /usr/bin/chromium):
 
 - Charts page: time from navigation until the whole window is drawn (the page sets
-  ``body[data-history-loaded]`` and ``data-chart-ticks``), bytes the page loaded (Resource Timing, encoded bodies),
-  then for `--seconds` while live: frames per second and the 95th percentile of frame
+  ``body[data-history-loaded]`` and ``data-chart-ticks``), bytes the page loaded
+  (Resource Timing, encoded bodies), then for `--seconds` while live: frames per second
+  and the 95th percentile of frame
   times (requestAnimationFrame deltas), and long tasks (PerformanceObserver, > 50 ms).
 - Network page: its main thread's busy share while live, from CDP
   ``Performance.getMetrics`` (TaskDuration over wall time), and its long tasks.
@@ -37,7 +38,12 @@ from typing import Any
 import httpx
 
 CHROMIUM = os.environ.get("DBN_CHROMIUM", "/usr/bin/chromium")
-CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--no-first-run", "--disable-background-networking"]
+CHROMIUM_ARGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--no-first-run",
+    "--disable-background-networking",
+]
 SCENARIO = os.environ.get("DBN_BENCH_SCENARIO", "dbn-cake-thesis")
 START_TIMEOUT_S = 30.0
 FILL_TIMEOUT_S = 240.0
@@ -56,7 +62,11 @@ _CHILD = (
 PROBE = """() => {
   window.__bench = { frames: [], longTasks: [] };
   let last = performance.now();
-  const frame = (now) => { window.__bench.frames.push(now - last); last = now; requestAnimationFrame(frame); };
+  const frame = (now) => {
+    window.__bench.frames.push(now - last);
+    last = now;
+    requestAnimationFrame(frame);
+  };
   requestAnimationFrame(frame);
   new PerformanceObserver((list) => {
     for (const entry of list.getEntries()) window.__bench.longTasks.push(entry.duration);
@@ -71,7 +81,9 @@ def serve(folder: Path, tick_rate: float) -> Iterator[str]:
     command += ["--db", str(folder / "bench.db"), "--scenario", SCENARIO, "--seed", "0"]
     env = {**os.environ, "DBN_TICK_RATE": str(tick_rate), "PYTHONUNBUFFERED": "1"}
     log = (folder / "server.log").open("w", encoding="utf-8")
-    process = subprocess.Popen(command, cwd=folder, env=env, stdout=subprocess.PIPE, stderr=log, text=True)
+    process = subprocess.Popen(
+        command, cwd=folder, env=env, stdout=subprocess.PIPE, stderr=log, text=True
+    )
     try:
         assert process.stdout is not None
         deadline = time.monotonic() + START_TIMEOUT_S
@@ -177,10 +189,16 @@ def measure_network(browser: Any, url: str, seconds: float) -> dict[str, float]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--rate", type=float, default=100.0, help="ticks per second while measuring")
-    parser.add_argument("--window", type=int, default=3000, help="ticks in the run before measuring")
+    parser.add_argument(
+        "--rate", type=float, default=100.0, help="ticks per second while measuring"
+    )
+    parser.add_argument(
+        "--window", type=int, default=3000, help="ticks in the run before measuring"
+    )
     parser.add_argument("--seconds", type=float, default=8.0, help="length of one live measurement")
-    parser.add_argument("--repeats", type=int, default=3, help="interleaved repeats (median printed)")
+    parser.add_argument(
+        "--repeats", type=int, default=3, help="interleaved repeats (median printed)"
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON document")
     args = parser.parse_args(argv)
     from playwright.sync_api import sync_playwright
@@ -191,7 +209,9 @@ def main(argv: list[str] | None = None) -> int:
         charts: list[dict[str, float]] = []
         network: list[dict[str, float]] = []
         with sync_playwright() as playwright:
-            browser = playwright.chromium.launch(executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS)
+            browser = playwright.chromium.launch(
+                executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS
+            )
             for _ in range(args.repeats):
                 charts.append(measure_charts(browser, url, args.window, args.seconds))
                 network.append(measure_network(browser, url, args.seconds))
@@ -212,7 +232,9 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(result, indent=1))
         return 0
     c, n = result["charts"], result["network"]
-    print(f"server: {args.rate:g} ticks/s asked, {achieved:.0f} achieved; window {args.window} ticks")
+    print(
+        f"server: {args.rate:g} ticks/s asked, {achieved:.0f} achieved; window {args.window} ticks"
+    )
     print(
         f"charts:  data on screen {c['load_s']:.2f} s ({c['load_kB']:.0f} kB), "
         f"{c['fps']:.1f} fps, p95 frame {c['p95_frame_ms']:.1f} ms, "

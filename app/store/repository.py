@@ -140,10 +140,7 @@ def ticks_after(session: Session, *, run_id: int, after: int, limit: int) -> lis
 def last_ticks(session: Session, *, run_id: int, count: int) -> list[TickRow]:
     """The last `count` ticks of the run, in order (the newest `count`, oldest first)."""
     query = (
-        select(TickRow)
-        .where(TickRow.run_id == run_id)
-        .order_by(TickRow.tick.desc())
-        .limit(count)
+        select(TickRow).where(TickRow.run_id == run_id).order_by(TickRow.tick.desc()).limit(count)
     )
     return list(reversed(list(session.scalars(query))))
 

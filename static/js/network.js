@@ -37,6 +37,7 @@ const MIN_LABEL_PX = 12;
 const ENERGY_MS = 500;
 const TAGS_MS = 3000;
 const LINKS_MS = 1000;
+const STATE_MS = 1000;
 const STORE_KEY = "dbn.network.positions";
 const STORE_KEEP = 8;
 
@@ -153,6 +154,7 @@ const cy = cytoscape({
   boxSelectionEnabled: false,
 });
 window.dbnGraph = cy; // for the browser tests and for people poking at the page
+window.dbnNetwork = { truths: () => [...truths].sort() };
 
 /** Font size in model units that is MIN_LABEL_PX on screen at the current zoom. */
 function scaleLabels() {
@@ -599,10 +601,15 @@ function showDetails(name) {
 
 // --- tags and propositions ------------------------------------------------------------
 
+/** The propositions the last decision saw (they make a behaviour executable). */
+function keepTruths(state) {
+  if (Array.isArray(state)) truths = new Set(state.map((n) => String(n).toLowerCase()));
+}
+
+/** The panel of true propositions: GET /api/state, the world now (after the last action). */
 function showPropositions(state) {
   if (!Array.isArray(state)) return;
   const names = state.map(String);
-  truths = new Set(names.map((n) => n.toLowerCase()));
   const sorted = [...names].sort((a, b) => a.localeCompare(b));
   const shown = [...propositionList.children].map((li) => li.textContent);
   if (shown.length === sorted.length && shown.every((t, i) => t === sorted[i])) return;
@@ -650,6 +657,15 @@ async function refreshTags() {
 }
 const refreshTagsSoon = throttle(refreshTags, TAGS_MS);
 
+async function refreshState() {
+  try {
+    showPropositions(await api("/api/state"));
+  } catch (err) {
+    console.error("dbn: state", err);
+  }
+}
+const refreshStateSoon = throttle(refreshState, STATE_MS);
+
 async function refreshBehaviours() {
   try {
     keepBehaviours(await api("/api/behaviours"));
@@ -675,7 +691,8 @@ cy.on("tap", 'node[kind = "behaviour"]', (event) => showDetails(event.target.dat
 
 on("snapshot", (data) => {
   keepBehaviours(data.behaviours);
-  if (data.tick) showPropositions(data.tick.state);
+  if (data.tick) keepTruths(data.tick.state);
+  refreshState();
   showNetwork(data.network);
   if (data.tick && data.tick.selected !== undefined) setSelected(data.tick.selected);
   if (data.tick && Array.isArray(data.tick.contributions)) {
@@ -700,7 +717,7 @@ const showTick = throttle(() => {
   pendingEnergies = null;
   if (!data) return;
   window.requestAnimationFrame(() => {
-    showPropositions(data.state);
+    keepTruths(data.state);
     showEnergies(data.energies);
     setSelected(data.selected);
     markExecutable();
@@ -717,6 +734,7 @@ on("tick", (data) => {
   pendingEnergies = data;
   showTick();
   refreshTagsSoon();
+  refreshStateSoon();
   // The active links follow the world state; the network event only says when the
   // structure changed.
   const key = Array.isArray(data.state) ? data.state.join("\n") : null;
@@ -724,7 +742,8 @@ on("tick", (data) => {
   truthKey = key;
 });
 
-api("/api/state").then(showPropositions, () => {});
+refreshState();
+on("runner", refreshState);
 refreshBehaviours().then(refreshNetwork);
 refreshTags();
 start();

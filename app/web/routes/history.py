@@ -73,9 +73,9 @@ def history_window(rows: list[TickRow]) -> dict[str, Any]:
         "ticks": [row.tick for row in rows],
         "names": list(names),
         "selected": [None if row.selected is None else names[row.selected] for row in rows],
-        "energies": {name: column for name, column in energies.items() if any(
-            v is not None for v in column
-        )},
+        "energies": {
+            name: column for name, column in energies.items() if any(v is not None for v in column)
+        },
         "goal_changes": [
             {**change, "tick": change.get("tick", row.tick)}
             for row in rows
