@@ -34,6 +34,7 @@ const LINK_STYLE = {
   protected_goal: { color: "#7a3b98", line: "dashed" },
 };
 const MIN_LABEL_PX = 12;
+const MIN_ZOOM = 0.3; // labels are scaled up as the view zooms out, down to this zoom
 const ENERGY_MS = 500;
 const TAGS_MS = 3000;
 const LINKS_MS = 1000;
@@ -149,7 +150,7 @@ const cy = cytoscape({
   container: document.getElementById("graph"),
   style,
   elements: [],
-  minZoom: 0.1,
+  minZoom: MIN_ZOOM,
   maxZoom: 2.5,
   boxSelectionEnabled: false,
 });
@@ -158,7 +159,7 @@ window.dbnNetwork = { truths: () => [...truths].sort() };
 
 /** Font size in model units that is MIN_LABEL_PX on screen at the current zoom. */
 function scaleLabels() {
-  const zoom = cy.zoom();
+  const zoom = Math.max(cy.zoom(), MIN_ZOOM); // huge label textures crash the renderer
   const size = Math.max(MIN_LABEL_PX, MIN_LABEL_PX / zoom);
   cy.style().selector("node").style({ "font-size": size, "text-max-width": Math.max(140, 140 / zoom) }).update();
   document.body.dataset.labelPx = String(Math.round(size * zoom * 10) / 10);

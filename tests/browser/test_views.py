@@ -137,7 +137,13 @@ def test_network_page_when_the_robot_learns_then_the_graph_grows_and_follows_eac
     )
     server.api("POST", "/api/runner/pause")
     network = server.api("GET", "/api/network")
-    expect(page.locator("#node-count")).to_have_text(str(len(network["nodes"])))
+    # Drawn: the network's nodes and every precondition of its behaviours (the layout
+    # keeps a place for each, true or not).
+    drawn = {(n["kind"], n["id"]) for n in network["nodes"]}
+    for b in server.api("GET", "/api/behaviours"):
+        if b["in_network"]:
+            drawn |= {("proposition", p) for p in b["preconditions"]}
+    expect(page.locator("#node-count")).to_have_text(str(len(drawn)))
     expect(page.locator("#link-count")).to_have_text(str(len(network["links"])))
 
     click_node(page, "behaviour:Explore")
