@@ -116,7 +116,7 @@ def test_goals_page_when_a_goal_is_cancelled_then_it_waits_in_its_section_until_
     explore.locator(".btn-cancel").click()
     cancelled = card(page, "cancelled", "Explore")
     expect(cancelled.locator(".goal-status")).to_have_text("cancelled")
-    expect(page.locator('[data-count="current"]')).to_have_text("0")
+    expect(card(page, "current", "Explore")).to_have_count(0)
     expect(page.locator('[data-count="cancelled"]')).to_have_text("1")
     expect(card(page, "new", "Explore")).to_have_count(0)
     expect(cancelled.locator(".btn-update")).to_be_hidden()
