@@ -36,6 +36,7 @@ function dispatch(type, event) {
     return;
   }
   if (event.lastEventId) lastEventId = event.lastEventId;
+  if (document.body.dataset.live !== "open" && source && source.readyState === EventSource.OPEN) setStatus("open", "live");
   for (const fn of handlers.get(type) || []) {
     try {
       fn(data, event);
@@ -48,14 +49,17 @@ function dispatch(type, event) {
 function setStatus(state, text) {
   const el = document.getElementById("live-status");
   if (!el) return;
+  const changed = document.body.dataset.live !== state;
   el.dataset.state = state;
   el.textContent = text;
   document.body.dataset.live = state;
+  // "open" or not: pages disable what needs the server while it cannot be reached.
+  if (changed) window.dispatchEvent(new CustomEvent("dbn:live", { detail: { state } }));
 }
 
 function scheduleReconnect() {
   if (retryTimer !== null) return;
-  setStatus("closed", `reconnecting in ${Math.round(retryMs / 100) / 10} s`);
+  setStatus("closed", `disconnected, retrying in ${Math.round(retryMs / 100) / 10} s`);
   retryTimer = window.setTimeout(() => {
     retryTimer = null;
     open();
@@ -75,7 +79,7 @@ function open() {
     if (source.readyState === EventSource.CLOSED) {
       scheduleReconnect();
     } else {
-      setStatus("connecting", "reconnecting…");
+      setStatus("closed", "disconnected, reconnecting…");
     }
   });
   for (const type of EVENT_TYPES) {
@@ -94,9 +98,10 @@ window.addEventListener("pagehide", () => {
 
 /** An error from the API, carrying the HTTP status and the server's message. */
 export class ApiError extends Error {
-  constructor(status, message) {
+  constructor(status, message, data) {
     super(message);
     this.status = status;
+    this.data = data;
   }
 }
 
@@ -115,17 +120,28 @@ function describeDetail(detail) {
 
 const STATE_CHANGING = new Set(["POST", "PATCH", "PUT", "DELETE"]);
 
-/** fetch a JSON API path; `body` is sent as JSON. Resolves to the parsed answer (or null).
+/** fetch a JSON API path; `body` is sent as JSON, `headers` added. Resolves to the parsed
+ * answer (or null); rejects with an ApiError carrying the parsed error body as `data`.
  * A state-changing call always sends JSON (`{}` when there is no body): the server refuses
  * anything else, which is what keeps other sites from changing the robot (issue 8). */
-export async function api(path, { method = "GET", body } = {}) {
+export async function api(path, { method = "GET", body, headers = {} } = {}) {
   const verb = method.toUpperCase();
-  const init = { method: verb, headers: { Accept: "application/json" }, credentials: "same-origin" };
+  const init = {
+    method: verb,
+    headers: { Accept: "application/json", ...headers },
+    credentials: "same-origin",
+  };
   if (body !== undefined || STATE_CHANGING.has(verb)) {
     init.headers["Content-Type"] = "application/json";
     init.body = JSON.stringify(body === undefined ? {} : body);
   }
-  const response = await fetch(path, init);
+  let response;
+  try {
+    response = await fetch(path, init);
+  } catch (err) {
+    setStatus("closed", "disconnected");
+    throw new ApiError(0, "the server cannot be reached", null);
+  }
   const text = await response.text();
   let data = null;
   if (text) {
@@ -137,7 +153,7 @@ export async function api(path, { method = "GET", body } = {}) {
   }
   if (!response.ok) {
     const detail = data && typeof data === "object" && "detail" in data ? data.detail : data;
-    throw new ApiError(response.status, `${response.status}: ${describeDetail(detail)}`);
+    throw new ApiError(response.status, `${response.status}: ${describeDetail(detail)}`, data);
   }
   return data;
 }
