@@ -1,9 +1,9 @@
 """Worlds nobody tuned for (issue 7, item 10): five built-in grid worlds in new domains.
 
 The quick tests check what each world is built to test on one seed; the slow ones sweep 50
-seeds (`dbn sweep NAME --seeds 50`). The two trap worlds (an order with one hand, an
-impossible goal) are below the 95 % target with the network as it is; their tests say what
-they must show once look-ahead planning and failed goals land, and are xfail until then.
+seeds (`dbn sweep NAME --seeds 50`) and hold every world to the 95 % target. The two trap
+worlds (an order with one hand, an impossible goal) reach it through failed goals: the
+goal that makes no progress leaves the network, so the robot gets out of the loop.
 """
 
 from __future__ import annotations
@@ -88,25 +88,22 @@ def test_achievable_world_when_50_random_placements_then_at_least_95_percent(nam
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=False,
-    reason="one-hand ordering trap: needs look-ahead planning (issue 7 item 4, network side); "
-    "the failed runs pick up the fertiliser early and loop Put down / Go to / Pick up",
-)
-def test_garden_repot_when_50_random_placements_then_at_least_95_percent() -> None:
+def test_garden_repot_when_50_random_placements_then_at_least_95_percent_and_no_run_stuck() -> None:
     result = sweep(load_scenario("garden-repot"), range(50))
     assert result["success_rate"] >= 0.95
+    assert result["failed_runs"] == {"stuck": 0, "progressing": 0}
+    # where the fertiliser went in too early, the goal failed, left the network and was
+    # retried: the loop is broken by failing, not by luck
+    looped = [r for r in result["per_seed"] if r["stuck"]["detected"]]
+    assert all(r["success"] and r["failed_goals"] == ["Repot Plant"] for r in looped)
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=False,
-    reason="impossible goal beside a possible one: needs failed goals (issue 7 item 3, network "
-    "side); the failed runs alternate Go to Printer / Go to Cabinet and never find the invoice",
-)
 def test_office_impossible_when_50_random_placements_then_invoice_filed_and_printing_failed() -> (
     None
 ):
     result = sweep(load_scenario("office-impossible"), range(50))
     assert result["success_rate"] >= 0.95
-    assert all(run["failed_goals"] is not None for run in result["per_seed"])
+    runs = result["per_seed"]
+    assert not any("Print Report" in r["completed_goals"] for r in runs)
+    assert sum("Print Report" in r["failed_goals"] for r in runs) >= len(runs) // 2
