@@ -49,7 +49,7 @@ let rowsOf = new Map(); // behaviour → its row in the selected chart
 let rowNames = []; // the selected chart's rows
 let ticks = []; // tick numbers shown, ascending
 let selectedRows = []; // row of the selected behaviour at each tick
-let markers = new Map(); // "tick|goal|change" → {tick, text}
+let markers = new Map(); // "tick|goal|change|text" → {tick, text}
 let lastTick = null;
 let runId = null; // the run shown; another run (a reset) starts the charts again
 let loading = true;
@@ -266,7 +266,9 @@ window.dbnCharts = {
 
 function addMarker(tick, goal, change, text) {
   if (typeof tick !== "number" || !text) return;
-  const key = `${tick}|${goal}|${change}`;
+  // The same event from the history and live is one marker; two changes of one goal
+  // within a tick (a person moving a slider) are two.
+  const key = `${tick}|${goal}|${change}|${text}`;
   if (markers.has(key)) return;
   const marker = { tick, text };
   markers.set(key, marker);

@@ -54,8 +54,10 @@ def test_approve_when_a_motivation_was_typed_then_the_goal_starts_with_it_and_ba
 def test_goal_command_when_another_tab_changed_the_goal_then_the_newer_value_is_shown(
     live_server: Any, open_page: Any, scenarios: Any
 ) -> None:
-    """The service answers a stale If-Match with 412 and the current goal (issue 7); the
-    answer is played here by the browser, so the card's handling is what is tested."""
+    """The service answers a stale If-Match with 412 and the current goal (issue 7,
+    tests/web/test_goal_lifecycle.py); the answer is played here by the browser, so the
+    card's handling is what is tested: it sends the version it shows, and on 412 shows
+    the newer goal instead of overwriting it."""
     server = live_server(scenarios.kitchen(world_map=scenarios.HALL), tick_rate=5)
     page = open_page(server.url + "/")
     explore = card(page, "current", "Explore")
@@ -83,7 +85,7 @@ def test_goal_command_when_another_tab_changed_the_goal_then_the_newer_value_is_
     expect(explore.locator(".goal-number")).to_have_value("70")
     expect(explore.locator(".goal-notice")).to_contain_text("Changed elsewhere meanwhile")
     expect(explore.locator(".goal-notice")).to_contain_text("instead of your 20%")
-    assert "if-match" not in seen[0]  # this service's goals carry no version yet
+    assert seen[0].get("if-match") == f'"{goal["version"]}"'  # the version the card showed
     # Sent again, now with the version the 412 answer gave.
     explore.locator(".goal-number").fill("20")
     explore.locator(".btn-update").click()
