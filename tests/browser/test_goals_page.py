@@ -200,3 +200,28 @@ def test_pages_when_a_tag_names_things_with_markup_then_they_show_as_text(
     charts = open_page(server.url + "/charts")
     expect(charts.locator("#marker-list")).to_contain_text(f"{SCRIPT_GOAL} discovered")
     assert charts.locator("main img, main script").count() == 0
+
+
+def test_goals_page_when_a_goal_really_fails_then_its_reason_shows_and_retry_makes_it_active(
+    live_server: Any, open_page: Any, screenshot_dir: Path
+) -> None:
+    """office-impossible, seed 0: Print Report can never be done, fails (issue 7 item 3),
+    and the page shows it under Failed goals with the service's reason; Retry restarts it."""
+    server = live_server("office-impossible", tick_rate=100)
+    failed = server.wait_for(
+        lambda: (g := server.goal("Print Report")) and g["status"] == "failed" and g,
+        "Print Report failed",
+        60,
+    )
+    server.api("POST", "/api/runner/pause")
+    page = open_page(server.url + "/")
+    failed_card = card(page, "failed", "Print Report")
+    expect(failed_card).to_be_visible()
+    assert failed["reason"]
+    expect(failed_card.locator(".goal-reason")).to_have_text(f"Reason: {failed['reason']}")
+    page.screenshot(path=str(screenshot_dir / "goals-failed.png"), full_page=True)
+    failed_card.locator(".btn-retry").click()
+    expect(card(page, "current", "Print Report")).to_be_visible()
+    retried = server.goal("Print Report")
+    assert retried is not None and retried["status"] == "active"
+    assert retried["version"] > failed["version"]
