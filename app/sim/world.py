@@ -425,9 +425,27 @@ class GridWorld:
             return False, "nothing in the hand to put down", False, None
         if target is not None and self.hand not in self.resolve(target):
             return False, f"cannot put down {target}: it is not in the robot's hand", False, None
-        cell = put_down_cell(self.grid, self.robot, self._occupied())
+        occupied = self._occupied()
+        cell = put_down_cell(self.grid, self.robot, occupied)
         if cell is None:
-            return False, "cannot put down: no free cell next to the robot", False, None
+            way_out = next(
+                (
+                    c
+                    for c in neighbours4(self.robot)
+                    if not self.grid.is_wall(c) and c not in occupied
+                ),
+                None,
+            )
+            if way_out is None:
+                return False, "cannot put down: no free cell next to the robot", False, None
+            # The only free neighbour is the way out: step there and put down next tick.
+            self.robot = way_out
+            return (
+                False,
+                "no room to put down here without walling the robot in: stepped aside",
+                True,
+                None,
+            )
         obj = self.objects[self.hand]
         obj.cell, obj.held = cell, False
         self.hand = None
@@ -535,13 +553,13 @@ def put_down_cell(grid: GridMap, robot: Cell, occupied: Collection[Cell]) -> Cel
     """Where a put-down object goes: the first of the robot's neighbours N, E, S, W that
     is floor and free, and whose blocking keeps every other free floor cell reachable from
     the robot and leaves every object a free neighbour (the placement rule); else the first
-    free one (a dead end); None when every neighbour is taken.
+    free one that still leaves the robot a free neighbour (a dead end, but the robot can
+    move on); None when there is no such cell: every neighbour is taken, or the only free
+    one is the robot's way out (putting the object there would wall the robot in).
 
     The same rule serves the simulator and the omniscient planner, so both agree.
     """
     free = [c for c in neighbours4(robot) if not grid.is_wall(c) and c not in occupied]
-    if not free:
-        return None
     for cell in free:
         blocked = {*occupied, cell}
 
@@ -552,7 +570,7 @@ def put_down_cell(grid: GridMap, robot: Cell, occupied: Collection[Cell]) -> Cel
         reachable = connected([robot, *rest], passable)
         if reachable and all(any(passable(n) for n in neighbours4(o)) for o in blocked):
             return cell
-    return free[0]
+    return next((cell for cell in free if any(c != cell for c in free)), None)
 
 
 def _key(name: str) -> str:

@@ -117,3 +117,13 @@ def test_planner_agent_when_dbn_cake_sweep_then_network_median_within_one_and_a_
     planner = sweep(load_scenario("dbn-cake"), range(20), progress=None, agent_kind="planner")
     assert planner["success_rate"] >= 0.9
     assert network["ticks_median"] <= 1.5 * planner["ticks_median"]
+
+
+@pytest.mark.slow
+def test_doorway_sandwich_when_30_seeds_then_made_every_time_and_never_walled_in() -> None:
+    """A world written after the rest (put down next to a doorway walled the robot in
+    until put down learned to step aside): the sandwich in every seed, toast never."""
+    result = sweep(world("doorway-sandwich"), range(30), optimum=False)
+    assert result["success_rate"] == 1.0
+    assert result["failed_runs"] == {"stuck": 0, "progressing": 0}
+    assert not any("Make Toast" in r["completed_goals"] for r in result["per_seed"])

@@ -109,9 +109,46 @@ def test_put_down_cell_when_first_free_cell_would_cut_the_corridor_then_the_next
     assert put_down_cell(parsed.grid, (2, 1), {(1, 1), (3, 1), (2, 2)}) is None
 
 
-def test_put_down_cell_when_only_blocking_cells_are_free_then_first_free_one() -> None:
+def test_put_down_cell_when_the_only_free_cell_is_the_way_out_then_none() -> None:
+    # A dead end: putting the object on (2, 1) would wall the robot in at (1, 1).
     parsed = parse_map("2 2 2 2 2\n2 9 0 0 2\n2 2 2 2 2")
-    assert put_down_cell(parsed.grid, (1, 1), set()) == (2, 1)
+    assert put_down_cell(parsed.grid, (1, 1), set()) is None
+    # One step out, either end may take it and the robot can still move (N, E first).
+    assert put_down_cell(parsed.grid, (2, 1), set()) == (3, 1)
+
+
+def test_put_down_cell_when_only_blocking_cells_are_free_then_one_that_leaves_a_way_out() -> None:
+    # Robot at (2, 1) in a corridor: west (1, 1) and east (3, 1) both cut something off,
+    # so the first of them that still leaves the robot a free neighbour is taken.
+    parsed = parse_map("2 2 2 2 2 2\n2 0 9 0 0 2\n2 2 2 2 2 2")
+    assert put_down_cell(parsed.grid, (2, 1), {(4, 1)}) in {(1, 1), (3, 1)}
+
+
+def test_put_down_when_standing_in_a_doorway_then_steps_aside_first_and_is_never_walled_in() -> (
+    None
+):
+    # The plate (fixed, 4) blocks the room side of the doorway (2, 1) the robot stands in;
+    # the only free neighbour is the way out (3, 1), so the robot steps there first.
+    text = "2 2 2 2 2 2\n2 4 9 0 0 2\n2 0 2 0 0 2\n2 0 0 0 0 2\n2 2 2 2 2 2"
+    parsed = parse_map(text)
+    assert parsed.robot is not None
+    objects = (
+        ObjectSpec("plate", "Plate", cell=parsed.markers["4"][0], marker="4", portable=False),
+        ObjectSpec("milk", "Milk", cell=(3, 2), marker="5"),
+    )
+    w = GridWorld(WorldConfig(parsed.grid, (3, 1), objects))
+    w.reset(0)
+    assert w.step(Action(ActionType.PICK_UP, "Milk")).ok
+    w.robot = (2, 1)  # back in the doorway, holding the milk
+    stepped = w.step(Action(ActionType.PUT_DOWN))
+    assert not stepped.ok and "stepped aside" in stepped.message
+    assert stepped.state.robot == (3, 1) and stepped.state.hand == "milk"
+    done = w.step(Action(ActionType.PUT_DOWN))
+    assert done.ok and done.state.hand is None
+    milk = done.state.object("milk").cell
+    assert milk is not None and milk != (2, 1)  # the doorway stays open
+    free = [c for c in neighbours4(done.state.robot) if not parsed.grid.is_wall(c)]
+    assert any(c not in {milk, (1, 1)} for c in free)
 
 
 TEA = [
@@ -172,7 +209,7 @@ def test_optimal_plan_when_hand_must_be_freed_then_put_down_is_planned() -> None
     occupied=st.sets(st.tuples(st.integers(0, 5), st.integers(0, 4)), max_size=6),
     robot=st.tuples(st.integers(0, 5), st.integers(0, 4)),
 )
-def test_put_down_cell_when_any_map_then_a_free_floor_neighbour_or_none_when_boxed_in(
+def test_put_down_cell_when_any_map_then_a_free_floor_neighbour_or_none_at_a_dead_end(
     walls: set[tuple[int, int]],
     occupied: set[tuple[int, int]],
     robot: tuple[int, int],
@@ -181,7 +218,7 @@ def test_put_down_cell_when_any_map_then_a_free_floor_neighbour_or_none_when_box
     taken = occupied - {robot}
     cell = put_down_cell(grid, robot, taken)
     free = [c for c in neighbours4(robot) if not grid.is_wall(c) and c not in taken]
-    if not free:
-        assert cell is None
+    if cell is None:
+        assert len(free) <= 1  # nothing free, or only the robot's way out
     else:
         assert cell in free
