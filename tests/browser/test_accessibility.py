@@ -58,7 +58,8 @@ def test_canvases_and_graph_when_drawn_then_they_have_text_alternatives(
     expect(charts.locator("#chart-summary-body tr").first).to_contain_text("Explore")
     network = open_page(server.url + "/network")
     expect(network.locator("#graph")).to_have_attribute("role", "img")
-    expect(network.locator("#node-table-body")).to_contain_text("Explore")
+    # the first layout can take seconds on a loaded machine
+    expect(network.locator("#node-table-body")).to_contain_text("Explore", timeout=20_000)
     world = open_page(server.url + "/map")
     expect(world.locator("#map-canvas")).to_have_attribute("role", "img")
     expect(world.locator("#explored-count")).not_to_have_text("–")

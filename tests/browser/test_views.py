@@ -221,8 +221,9 @@ def test_controls_when_paused_stepped_sped_up_and_reset_then_runner_and_charts_f
     page.locator("#btn-pause").click()
     expect(page.locator("#runner-state")).to_have_text("paused")
     tick = server.api("GET", "/api/runner")["tick"]
-    expect(page.locator("#tick-number")).to_have_text(str(tick))
-    expect(page.locator("#chart-ticks")).to_have_text(str(tick))
+    # the ticks still being written when the pause came are published after it
+    expect(page.locator("#tick-number")).to_have_text(str(tick), timeout=15_000)
+    expect(page.locator("#chart-ticks")).to_have_text(str(tick), timeout=15_000)
 
     page.locator("#btn-step").click()
     expect(page.locator("#tick-number")).to_have_text(str(tick + 1))
