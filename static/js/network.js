@@ -34,7 +34,7 @@ const LINK_STYLE = {
   protected_goal: { color: "#7a3b98", line: "dashed" },
 };
 const MIN_LABEL_PX = 12;
-const MIN_ZOOM = 0.3; // labels are scaled up as the view zooms out, down to this zoom
+const MIN_ZOOM = 0.5; // labels are scaled up as the view zooms out, down to this zoom (below, the enlarged label textures crash headless Chromium)
 const ENERGY_MS = 500;
 const TAGS_MS = 3000;
 const LINKS_MS = 1000;
@@ -161,7 +161,9 @@ window.dbnNetwork = { truths: () => [...truths].sort() };
 function scaleLabels() {
   const zoom = Math.max(cy.zoom(), MIN_ZOOM); // huge label textures crash the renderer
   const size = Math.max(MIN_LABEL_PX, MIN_LABEL_PX / zoom);
-  cy.style().selector("node").style({ "font-size": size, "text-max-width": Math.max(140, 140 / zoom) }).update();
+  // A new stylesheet each time, not one more "node" rule appended to the old one: an
+  // appended rule per zoom step grew the sheet without bound until the tab crashed.
+  cy.style([...style, { selector: "node", style: { "font-size": size, "text-max-width": Math.max(140, 140 / zoom) } }]);
   document.body.dataset.labelPx = String(Math.round(size * zoom * 10) / 10);
 }
 let scaleScheduled = false;

@@ -126,7 +126,7 @@ def test_network_when_zoomed_out_then_labels_keep_a_readable_size(
     pause_when_learned(server)
     page = open_page(server.url + "/network")
     page.wait_for_function("() => window.dbnGraph.nodes().length > 3")
-    for zoom in (0.3, 0.5, 1.0, 2.0):  # 0.3 is the page's smallest zoom
+    for zoom in (0.5, 1.0, 2.0):  # 0.5 is the page's smallest zoom
         page.evaluate("(z) => window.dbnGraph.zoom(z)", zoom)
         page.wait_for_timeout(200)
         on_screen = page.evaluate(
