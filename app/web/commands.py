@@ -15,7 +15,7 @@ import math
 from typing import Any
 
 from app.store.repository import GoalRecord
-from app.web.convert import goal_records
+from app.web.convert import goal_record_view, goal_records
 from app.web.recorder import CommandRecord
 from app.web.runner import MAX_TICK_RATE, Runner
 
@@ -145,7 +145,7 @@ async def goal_command(
             except StopIteration:
                 raise GoalNotFoundError(goal_id) from None
             if current.version != version:
-                raise StaleGoalError(_command_view(goal_id, current))
+                raise StaleGoalError(goal_record_view(goal_id, current))
         try:
             apply_goal_command(agent, command, name, motivation)
         except KeyError:
@@ -159,24 +159,11 @@ async def goal_command(
         runner.snapshot_due = True  # the agent has it: the next tick's snapshot keeps it
         runner.record_error(f"writing a goal command: {type(error).__name__}: {error}")
         raise CommandNotSavedError(f"the {command} command could not be saved: {error}") from None
-    view = _command_view(goal_id, goal)
+    view = goal_record_view(goal_id, goal)
     if record.run_id == runner.run_id:
         runner.set_goal(view)
         runner.publisher.goal_changed(GOAL_CHANGES[command], view)
     return view
-
-
-def _command_view(goal_id: int, goal: GoalRecord) -> dict[str, Any]:
-    """The goal as the API shows it (`convert.goal_view`), from the agent's record."""
-    return {
-        "id": goal_id,
-        "name": goal.name,
-        "motivation": goal.motivation,
-        "status": goal.status.value,
-        "source": goal.source_tag,
-        "reason": goal.reason,
-        "version": goal.version,
-    }
 
 
 def _goal_record(agent: Any, name: str) -> GoalRecord:

@@ -153,14 +153,19 @@ def tag_records(result: Mapping[str, Any], agent: AgentLike) -> list[repository.
 
 def goal_view(row: GoalRow) -> dict[str, Any]:
     """A goal as the API and the `goal` event show it."""
+    return goal_record_view(row.id, row)
+
+
+def goal_record_view(goal_id: int, goal: GoalRow | repository.GoalRecord) -> dict[str, Any]:
+    """The same view from a store row or from the agent's record (a command's answer)."""
     return {
-        "id": row.id,
-        "name": row.name,
-        "motivation": row.motivation,
-        "status": row.status.value,
-        "source": row.source_tag,
-        "reason": row.reason,
-        "version": row.version,
+        "id": goal_id,
+        "name": goal.name,
+        "motivation": goal.motivation,
+        "status": goal.status.value,
+        "source": goal.source_tag,
+        "reason": goal.reason,
+        "version": goal.version,
     }
 
 
