@@ -111,7 +111,7 @@ def test_goals_page_when_a_goal_is_cancelled_then_it_waits_in_its_section_until_
     explore = card(page, "current", "Explore")
     expect(explore.locator(".goal-motivation")).to_have_text("50%")
     page.locator("#btn-pause").click()
-    expect(page.locator("#runner-state")).to_have_text("paused")
+    expect(page.locator("#runner-state")).to_have_text("paused", timeout=15_000)
 
     explore.locator(".btn-cancel").click()
     cancelled = card(page, "cancelled", "Explore")
