@@ -441,19 +441,57 @@ async function loadHistory() {
     console.error("dbn: history", err);
   }
   loading = false;
-  for (const data of buffered) addTick(Number(data.tick), data.selected, data.energies || {});
+  const waiting = buffered;
   buffered = [];
+  for (const data of waiting) liveTick(data);
   document.body.dataset.historyLoaded = "true";
   redraw();
 }
 
-on("tick", (data) => {
-  if (loading) buffered.push(data);
-  else {
-    addTick(Number(data.tick), data.selected, data.energies || {});
-    redraw();
+const GAP_TRIES = 5;
+const GAP_RETRY_MS = 300;
+let filling = false;
+
+/** Fetch the ticks between the last one shown and a live one that came after a gap (the
+ * history was read before the service had stored its newest ticks, or the stream dropped
+ * some), then add the live ticks held meanwhile. The store may lag behind the stream, so
+ * an empty answer is tried again a few times before the gap is accepted. */
+async function fillGap() {
+  filling = true;
+  for (let attempt = 0; attempt < GAP_TRIES && buffered.length; attempt += 1) {
+    const upTo = Number(buffered[0].tick);
+    try {
+      const rows = await api(`/api/history?after=${lastTick}&limit=${Math.min(upTo - lastTick, MAX_TICKS)}`);
+      for (const row of rows) if (Number(row.tick) < upTo) addTick(Number(row.tick), row.selected, row.energies || {});
+    } catch (err) {
+      console.error("dbn: history gap", err);
+    }
+    if (lastTick === null || lastTick >= upTo - 1) break;
+    await new Promise((resolve) => window.setTimeout(resolve, GAP_RETRY_MS));
   }
-});
+  filling = false;
+  const waiting = buffered;
+  buffered = [];
+  for (const data of waiting) addTick(Number(data.tick), data.selected, data.energies || {});
+  redraw();
+}
+
+function liveTick(data) {
+  const tick = Number(data.tick);
+  if (loading || filling) {
+    buffered.push(data);
+    return;
+  }
+  if (lastTick !== null && Number.isFinite(tick) && tick > lastTick + 1) {
+    buffered.push(data);
+    fillGap();
+    return;
+  }
+  addTick(tick, data.selected, data.energies || {});
+  redraw();
+}
+
+on("tick", liveTick);
 on("goal", (data) => {
   const goal = data.goal || {};
   addMarker(lastTick ?? 0, goal.name, data.change, goalText(data));
