@@ -125,8 +125,14 @@ def test_network_page_when_the_robot_learns_then_the_graph_grows_and_follows_eac
     wait_body_above(page, "tick", 0)
     tick = body_number(page, "tick")
     wait_body_above(page, "tick", tick)
-    selected = page.locator("#network-selected").text_content()
-    assert graph_names(page, ".selected") == [selected]
+    # The heading and the graph's mark are read together, in one task of the page, once
+    # both have caught up with the same tick (a tick may land between two separate reads).
+    page.wait_for_function(
+        "() => { const s = document.getElementById('network-selected').textContent;"
+        " const marked = window.dbnGraph.nodes('.selected').map((n) => n.data('name'));"
+        " return marked.length === 1 && marked[0] === s; }",
+        timeout=15_000,
+    )
     label = page.evaluate("() => window.dbnGraph.getElementById('behaviour:Explore').data('label')")
     assert label.startswith("Explore\n")
 
