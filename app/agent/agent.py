@@ -75,10 +75,12 @@ from app.agent.network_manager import (
     GoalChange,
     GoalChangeKind,
     behaviour_data,
+    behaviour_from_data,
 )
+from app.agent.ontology import Ontology, known_terms
 from app.agent.progress import GoalView, ProgressTracker, Verdict, stuck_window
 from app.agent.symbolic import FIND, Keys, SymbolicModel
-from app.agent.tags import TagRejection, WirelessTagManager, source_words
+from app.agent.tags import Clock, TagRejection, WirelessTagManager, parse_time, source_words
 from app.agent.world_spec import WorldSpec
 from app.engine.links import build_links
 from app.engine.model import Behaviour, Goal, WorldState, normalise
@@ -100,6 +102,9 @@ AGENT_OPTIONS = frozenset(
         "planning",
         "stuck_window",
         "failure_window",
+        "ontology",
+        "start_time",
+        "seconds_per_tick",
     }
 )
 """Scenario options read by the agent and not passed to the engine."""
@@ -137,9 +142,13 @@ class ScriptEntry(BaseModel):
     tick: int | None = Field(None, ge=1)
     after: ScriptTrigger | None = None
     delay: int = Field(0, ge=0)
-    action: Literal["set_motivation", "cancel", "restart", "approve"]
-    goal: str
+    action: Literal["set_motivation", "cancel", "restart", "approve", "write_tag"]
+    goal: str | None = None
     value: float | None = None
+    object: str | None = None
+    """write_tag: the object whose tag a person rewrites (tag metadata, a newer version)."""
+    tag: Any = None
+    """write_tag: the new raw tag content (validated when the robot reads it)."""
 
     @model_validator(mode="after")
     def _when(self) -> ScriptEntry:
@@ -147,6 +156,11 @@ class ScriptEntry(BaseModel):
             raise ValueError("a script entry needs exactly one of 'tick' and 'after'")
         if self.action == "set_motivation" and self.value is None:
             raise ValueError("set_motivation needs a 'value'")
+        if self.action == "write_tag":
+            if self.object is None or self.tag is None:
+                raise ValueError("write_tag needs an 'object' and a 'tag'")
+        elif self.goal is None:
+            raise ValueError(f"{self.action} needs a 'goal'")
         return self
 
 
@@ -183,6 +197,9 @@ class TickResult:
     """Goals taking part after this tick."""
     plan: tuple[str, ...] = ()
     """The look-ahead's (or the planner agent's) plan for the most wanted goal."""
+    tags_replaced: tuple[dict[str, Any], ...] = ()
+    """Tags that replaced an older version of the same maker's tag: object, maker,
+    version, previous, withdrawn (the behaviours the older version had taught)."""
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready data."""
@@ -211,6 +228,7 @@ class TickResult:
             "progressed": list(self.progressed),
             "taking_part": list(self.taking_part),
             "plan": list(self.plan),
+            "tags_replaced": [dict(r) for r in self.tags_replaced],
         }
 
 
@@ -233,6 +251,7 @@ class _TickStart:
     read: list[str]
     rejected: list[TagRejection]
     state: WorldState
+    replaced: list[dict[str, Any]] = field(default_factory=list)
 
 
 @dataclass
@@ -274,12 +293,27 @@ class Agent:
             require_approval=self.require_approval,
             completion_bonus=float(options.get("completion_bonus", 0.0) or 0.0),
         )
+        self.use_ontology = bool(options.get("ontology", True))
+        self.ontology = Ontology()
+        """The run's merged ontology (`app.agent.ontology`): the scenario's, then tags'."""
+        self.taught: dict[str, Behaviour] = {}
+        """Behaviour name → the behaviour as taught (the manager holds its canonical form)."""
+        self.taught_conditions: dict[str, str] = {}
+        """Goal name → its condition as taught."""
+        self.written_tags: dict[str, Any] = {}
+        """Object id → tag content a person wrote on it (script action `write_tag`)."""
+        start = options.get("start_time")
+        self.clock = Clock(
+            parse_time(str(start)) if start is not None else Clock.start,
+            float(options.get("seconds_per_tick", 1.0)),
+        )
+        if spec.ontology is not None and self.use_ontology:
+            self.ontology.merge(spec.ontology, source=None)
+            self.env.set_ontology(self.ontology)
         for goal in spec.goals:
-            self.manager.add_goal(
-                goal.name, goal.condition, goal.motivation, source=None, initial=True
-            )
+            self._learn_goal(goal.name, goal.condition, goal.motivation, None, initial=True)
         for b in spec.behaviours:
-            self.manager.add_behaviour(behaviour_from_spec(b), None)
+            self._learn_behaviour(behaviour_from_spec(b), None)
         self.rng = random.Random(f"dbn-engine-{seed}")
         self.activation: dict[str, float] = {}
         self.energies: dict[str, float] = {}
@@ -336,11 +370,14 @@ class Agent:
         changes: list[dict[str, Any]] = self.pending
         self.pending = []
         sim = self.sim.state()
-        goals, behaviours, read, rejected = self._read_tags(sim, changes)
+        replaced: list[dict[str, Any]] = []
+        goals, behaviours, read, rejected = self._read_tags(sim, changes, replaced)
         self._run_script(self.tick_count, changes)
         state = self.env.world_state(sim)
         changes += self._record(self.manager.complete_achieved(state), "robot")
-        return _TickStart(self.tick_count, changes, goals, behaviours, read, rejected, state)
+        return _TickStart(
+            self.tick_count, changes, goals, behaviours, read, rejected, state, replaced
+        )
 
     def tick(self, choice: Choice | None = None) -> TickResult:
         """Sense → read tags → update goals and behaviours → build → decide → act → record.
@@ -425,6 +462,7 @@ class Agent:
             progressed=progressed,
             taking_part=tuple(n for n, g in self.manager.goals.items() if g.takes_part),
             plan=next((p.plan.steps for p in self.plans if p.plan is not None), ()),
+            tags_replaced=tuple(start.replaced),
         )
         for hook in self.hooks:
             try:
@@ -575,7 +613,7 @@ class Agent:
         return self._record(changes, "robot")
 
     def _read_tags(
-        self, sim: State, changes: list[dict[str, Any]]
+        self, sim: State, changes: list[dict[str, Any]], replaced: list[dict[str, Any]]
     ) -> tuple[list[str], list[str], list[str], list[TagRejection]]:
         goals: list[str] = []
         behaviours: list[str] = []
@@ -583,10 +621,10 @@ class Agent:
         rejected: list[TagRejection] = []
         for obj in sim.in_tag_range:
             try:
-                raw = self.sim.tag(obj)
+                raw = self._tag_of(obj)
                 if self.tags.is_new(obj, raw):
                     raw = self.sim.faults.read_tag(obj, raw)  # injected tag failure
-                reading = self.tags.read(obj, raw)
+                reading = self.tags.read(obj, raw, tick=self.tick_count, clock=self.clock)
             except Exception as exc:  # a broken tag never stops the robot (table 3-1)
                 log.exception("reading the tag of %s failed", obj)
                 reading = None
@@ -600,12 +638,15 @@ class Agent:
                 continue
             read.append(obj)
             tag = reading.tag
+            if reading.replaces is not None:
+                replaced.append(self._replace(obj, tag, reading.replaces))
+            rejected += self._merge_ontology(obj, tag)
             for g in tag.goals:
                 owner = self._defined_by(g.name, "goal", obj)
                 if owner is not None:
                     rejected.append(TagRejection(obj, owner))
                     continue
-                change = self.manager.add_goal(g.name, g.condition, g.motivation, source=obj)
+                change = self._learn_goal(g.name, g.condition, g.motivation, obj)
                 if change is not None:
                     goals.append(g.name)
                     changes += self._record([change], "robot")
@@ -613,10 +654,97 @@ class Agent:
                 owner = self._defined_by(b.name, "behaviour", obj)
                 if owner is not None:
                     rejected.append(TagRejection(obj, owner))
-                elif self.manager.add_behaviour(b.to_behaviour(), obj):
+                elif self._learn_behaviour(b.to_behaviour(), obj):
                     behaviours.append(b.name)
             self.env.add_initial(tag.propositions)
         return goals, behaviours, read, rejected
+
+    # --- ontology and tag versions (app.agent.ontology, app.agent.tags) ---------------
+
+    def _tag_of(self, obj: str) -> Any:
+        """An object's raw tag: what a person wrote on it (`write_tag`), else the world's."""
+        return self.written_tags[obj] if obj in self.written_tags else self.sim.tag(obj)
+
+    def _learn_goal(
+        self,
+        name: str,
+        condition: str | None,
+        motivation: float,
+        source: str | None,
+        *,
+        initial: bool = False,
+    ) -> GoalChange | None:
+        """Learn a goal with its condition in the ontology's canonical form."""
+        if name in self.manager.goals:
+            return None
+        taught = condition or name
+        self.taught_conditions[name] = taught
+        return self.manager.add_goal(
+            name, self.ontology.canonicalise(taught), motivation, source=source, initial=initial
+        )
+
+    def _learn_behaviour(self, behaviour: Behaviour, source: str | None) -> bool:
+        """Learn a behaviour in the ontology's canonical form (the taught form is kept)."""
+        if not self.manager.add_behaviour(self._canonical(behaviour), source):
+            return False
+        self.taught[behaviour.name] = behaviour
+        return True
+
+    def _canonical(self, behaviour: Behaviour) -> Behaviour:
+        if not self.ontology:
+            return behaviour
+        return self.ontology.behaviour(behaviour, self.object_names.values())
+
+    def _merge_ontology(self, obj: str, tag: Any) -> list[TagRejection]:
+        """Merge a tag's ontology (untrusted: `Ontology.merge` with what the robot knows
+        without this tag); every goal, behaviour and the state are mapped again when it
+        changed anything. The refused entries, as rejections with their reasons."""
+        if tag.ontology is None or not self.use_ontology:
+            return []
+        before = self.ontology.version
+        known = self._known_terms(obj)
+        refused = self.ontology.merge(tag.ontology, source=obj, known=known.__contains__)
+        if self.ontology.version != before:
+            self.env.set_ontology(self.ontology)
+            self.manager.remap(
+                lambda name, b: self._canonical(self.taught.get(name, b)),
+                lambda goal, c: self.ontology.canonicalise(self.taught_conditions.get(goal, c)),
+            )
+        return [TagRejection(obj, f"ontology entry ignored: {why}") for why in refused]
+
+    def _known_terms(self, obj: str) -> frozenset[str]:
+        """Every term the robot knows without tag `obj`: its senses, the scenario, and the
+        goals, behaviours and propositions of every other source."""
+        props: list[str] = [*self.env.vocabulary, *self.spec.state]
+        for name, record in self.manager.behaviours.items():
+            if record.source != obj:
+                b = self.taught.get(name, record.behaviour)
+                props += [*b.preconditions, *b.add, *b.delete, record.behaviour.name]
+        for name, goal in self.manager.goals.items():
+            if goal.source != obj:
+                props += [self.taught_conditions.get(name, goal.condition), name]
+        for other, tag in self.tags.tags.items():
+            if other != obj:
+                props += list(tag.propositions)
+        return known_terms(props)
+
+    def _replace(self, obj: str, tag: Any, older: Any) -> dict[str, Any]:
+        """A newer version of a maker's tag: the behaviours the older one taught are
+        forgotten (the new version teaches its own); goals stay as they are, with a
+        person's decisions on them, and new goals are learned as from any tag."""
+        withdrawn = self.manager.withdraw_behaviours(obj)
+        for name in withdrawn:
+            self.taught.pop(name, None)
+        if self.intention.behaviour in withdrawn:
+            self.intention = _Intention()
+        self.activation = {k: v for k, v in self.activation.items() if k not in withdrawn}
+        return {
+            "object": obj,
+            "maker": tag.metadata.maker,
+            "version": tag.metadata.version,
+            "previous": older.metadata.version,
+            "withdrawn": withdrawn,
+        }
 
     def _defined_by(self, name: str, kind: str, obj: str) -> str | None:
         """Why tag `obj` may not define this goal or behaviour, or None if it may.
@@ -749,6 +877,14 @@ class Agent:
             if not due:
                 continue
             self.script_done.add(index)
+            if entry.action == "write_tag":
+                assert entry.object is not None
+                if entry.object in self.object_names:
+                    self.written_tags[entry.object] = entry.tag
+                else:
+                    log.warning("script entry %d writes a tag on unknown %s", index, entry.object)
+                continue
+            assert entry.goal is not None
             try:
                 change = self._apply_user_action(entry.action, entry.goal, entry.value)
             except (KeyError, ValueError) as exc:
@@ -836,7 +972,7 @@ class Agent:
         None for an unknown object or one without a tag.
         """
         try:
-            raw = self.sim.tag(object_id)
+            raw = self._tag_of(object_id)
         except KeyError:
             return None
         if raw is None:
@@ -868,7 +1004,32 @@ class Agent:
             if link.source not in taken:
                 taken.add(link.source)
                 nodes.append({"id": link.source, "kind": "proposition", "energy": None})
+        if self.ontology:
+            self._add_matches(nodes)
         return {"nodes": nodes, "links": [link.as_dict() for link in links]}
+
+    def _add_matches(self, nodes: list[dict[str, Any]]) -> None:
+        """Each node's ontology matches ("Have Cup ≡ Have Mug", "Have Mug ⊑ Have
+        Container") as `matches`: a behaviour's and a goal's from their taught lists, a
+        proposition's those that end in it (only nodes with a match get the key)."""
+        by_proposition: dict[str, list[str]] = {}
+        for node in nodes:
+            if node["kind"] == "behaviour" and node["id"] in self.taught:
+                b = self.taught[node["id"]]
+                found = self.ontology.matches([*b.preconditions, *b.add, *b.delete])
+            elif node["kind"] == "goal" and node["id"] in self.taught_conditions:
+                found = self.ontology.matches([self.taught_conditions[node["id"]]])
+            else:
+                continue
+            if found:
+                node["matches"] = [m.text() for m in found]
+            for m in found:
+                texts = by_proposition.setdefault(normalise(m.canonical), [])
+                if m.text() not in texts:
+                    texts.append(m.text())
+        for node in nodes:
+            if node["kind"] == "proposition" and normalise(node["id"]) in by_proposition:
+                node["matches"] = by_proposition[normalise(node["id"])]
 
     def world(self) -> dict[str, Any]:
         """The robot's view: memory map rows (legend of tables 4-15/5-1), robot, path, objects."""
@@ -959,6 +1120,10 @@ class Agent:
             "retries": self.retries,
             "progress": self.progress.to_data(),
             "seen_objects": sorted(self.seen_objects),
+            "ontology": self.ontology.to_data(),
+            "taught": [behaviour_data(b, None) for b in self.taught.values()],
+            "taught_conditions": dict(self.taught_conditions),
+            "written_tags": dict(self.written_tags),
         }
         json.dumps(data)  # fail here, not in the caller, if something is not JSON
         return data
@@ -1001,4 +1166,10 @@ class Agent:
         if "progress" in snapshot:
             agent.progress.load_data(snapshot["progress"])
         agent.seen_objects = set(snapshot.get("seen_objects", ()))
+        if "ontology" in snapshot:
+            agent.ontology = Ontology.from_data(snapshot["ontology"])
+            agent.env.set_ontology(agent.ontology)
+            agent.taught = {item["name"]: behaviour_from_data(item) for item in snapshot["taught"]}
+            agent.taught_conditions = dict(snapshot["taught_conditions"])
+            agent.written_tags = dict(snapshot["written_tags"])
         return agent

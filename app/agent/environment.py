@@ -10,12 +10,18 @@ The world state has two kinds of proposition (DESIGN.md):
 Add and delete entries that name a sensed proposition are not applied: the senses decide
 those (`Go to Sugar` adds `Near Sugar` by moving the robot next to the sugar). A sensed
 proposition listed in a scenario's initial `state` is ignored for the same reason.
+
+With an ontology (`app.agent.ontology`, `set_ontology`) every proposition is kept in its
+canonical form, and the world state is expanded with the broader propositions of is_a
+("Have Mug" brings "Have Container"); those derived ones count as sensed when they come
+from a sensed one, so no behaviour's add list makes them true on its own.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable
 
+from app.agent.ontology import Ontology
 from app.engine.model import WorldState, labelled, normalise
 from app.sim.perception import sensed_propositions, sensed_vocabulary
 from app.sim.world import State
@@ -25,10 +31,28 @@ class EnvironmentManager:
     """Derives sensed propositions and keeps the internal ones."""
 
     def __init__(self, object_names: Iterable[str], internal: Iterable[str] = ()) -> None:
-        self._sensed = frozenset(normalise(p) for p in sensed_vocabulary(object_names))
+        self._vocabulary = sensed_vocabulary(object_names)
+        self._sensed = frozenset(normalise(p) for p in self._vocabulary)
         self.internal: dict[str, str] = {}
         """Normalised key → display spelling of every true internal proposition."""
+        self.ontology: Ontology | None = None
         self.add_initial(internal)
+
+    def set_ontology(self, ontology: Ontology | None) -> None:
+        """Use `ontology` from now on: the sensed vocabulary and the true internal
+        propositions are mapped to canonical forms (idempotent; call again after a merge)."""
+        self.ontology = ontology if ontology else None
+        vocabulary = self.ontology.expand(self._vocabulary) if self.ontology is not None else []
+        self._sensed = frozenset(normalise(p) for p in [*self._vocabulary, *vocabulary])
+        if self.ontology is not None:
+            internal = list(self.internal.values())
+            self.internal = {}
+            self._make_true(internal)
+
+    @property
+    def vocabulary(self) -> list[str]:
+        """Every proposition the senses decide, as the simulator names them."""
+        return list(self._vocabulary)
 
     def is_sensed(self, proposition: str) -> bool:
         return normalise(proposition) in self._sensed
@@ -37,8 +61,12 @@ class EnvironmentManager:
         return sensed_propositions(state)
 
     def world_state(self, state: State) -> WorldState:
-        """Sensed propositions of `state` together with the true internal ones."""
-        return WorldState([*self.sensed(state), *self.internal.values()])
+        """Sensed propositions of `state` together with the true internal ones (canonical
+        and expanded by is_a when there is an ontology)."""
+        true = [*self.sensed(state), *self.internal.values()]
+        if self.ontology is not None:
+            return WorldState(self.ontology.expand(true))
+        return WorldState(true)
 
     def apply(self, add: Iterable[str], delete: Iterable[str]) -> tuple[list[str], list[str]]:
         """Apply an executed behaviour's lists to the internal propositions (STRIPS order:
@@ -59,7 +87,7 @@ class EnvironmentManager:
         """Set every `owned` internal proposition to its initial value (restart, §5.1.3):
         true if it is in `initial`, false otherwise."""
         before = dict(self.internal)
-        start = {normalise(p) for p in initial}
+        start = {key for key, _shown in self._internal(initial)}
         for key, _shown in self._internal(owned):
             if key not in start:
                 self.internal.pop(key, None)
@@ -67,7 +95,9 @@ class EnvironmentManager:
         return self._changes(before)
 
     def _internal(self, propositions: Iterable[str]) -> list[tuple[str, str]]:
-        """(key, display spelling) of the propositions that are not sensed."""
+        """(key, display spelling) of the propositions that are not sensed (canonical)."""
+        if self.ontology is not None:
+            propositions = [self.ontology.canonicalise(p) for p in propositions]
         return [(k, shown) for k, shown in labelled(propositions) if k not in self._sensed]
 
     def _make_true(self, propositions: Iterable[str]) -> None:

@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import math
 from collections import defaultdict
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Any
@@ -203,6 +203,29 @@ class BehaviourNetworkManager:
         self.behaviours[behaviour.name] = BehaviourRecord(behaviour, source)
         self._serves = None
         return True
+
+    def withdraw_behaviours(self, source: str) -> list[str]:
+        """Forget every behaviour a tag taught (a newer version of it replaces them)."""
+        gone = [name for name, r in self.behaviours.items() if r.source == source]
+        for name in gone:
+            del self.behaviours[name]
+        if gone:
+            self._serves = None
+        return gone
+
+    def remap(
+        self,
+        behaviour: Callable[[str, Behaviour], Behaviour],
+        condition: Callable[[str, str], str],
+    ) -> None:
+        """Replace every behaviour and goal condition by its mapped form (the ontology's
+        canonical one, `app.agent.ontology`); `behaviour(name, b)`, `condition(goal, c)`."""
+        for name, record in self.behaviours.items():
+            mapped = behaviour(name, record.behaviour)
+            self.behaviours[name] = BehaviourRecord(mapped, record.source)
+        for name, goal in self.goals.items():
+            goal.condition = condition(name, goal.condition)
+        self._serves = None
 
     # --- the network -------------------------------------------------------------------
 

@@ -41,9 +41,12 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
+import re
 import unicodedata
 from collections.abc import Iterable
 from dataclasses import dataclass
+from datetime import UTC, datetime, timedelta
 from functools import partial
 from typing import Annotated, Any, Final
 
@@ -52,10 +55,13 @@ from pydantic import (
     BaseModel,
     ConfigDict,
     Field,
+    StrictInt,
+    StrictStr,
     ValidationError,
     model_validator,
 )
 
+from app.agent.ontology import OntologySpec
 from app.engine.model import Behaviour
 from app.sim.world import Action
 
@@ -143,6 +149,92 @@ class TagBehaviour(_TagModel):
         )
 
 
+MAX_FREE_KEYS: Final = 8
+_VERSION = re.compile(r"^\d{1,9}(\.\d{1,9}){0,2}$")
+
+
+def version_key(version: int | str) -> tuple[int, int, int]:
+    """A tag version as (major, minor, patch): an integer n is n.0.0, "1.2" is 1.2.0.
+    Versions compare as these tuples (no pre-release labels)."""
+    if isinstance(version, int):
+        return (version, 0, 0)
+    parts = [int(p) for p in version.split(".")]
+    return (parts + [0, 0])[0], (parts + [0, 0])[1], (parts + [0, 0])[2]
+
+
+def _version(value: int | str) -> int | str:
+    if isinstance(value, bool):
+        raise ValueError("a version is an integer or text like '1.2.3', not a flag")
+    if isinstance(value, int):
+        if not 0 <= value < 10**9:
+            raise ValueError("an integer version must be from 0 to 999999999")
+        return value
+    if not _VERSION.match(value):
+        raise ValueError(f"version {value[:20]!r} is not an integer or 'MAJOR[.MINOR[.PATCH]]'")
+    return value
+
+
+def _expiry(value: int | str) -> int | str:
+    if isinstance(value, bool):
+        raise ValueError("expires is a tick number or an ISO-8601 time, not a flag")
+    if isinstance(value, int):
+        if value < 0:
+            raise ValueError("an expiry tick must be 0 or more")
+        return value
+    parse_time(value)
+    return value
+
+
+def parse_time(value: str) -> datetime:
+    """An ISO-8601 time with its offset ('2019-01-01T00:10:00Z'); ValueError otherwise."""
+    try:
+        moment = datetime.fromisoformat(value)
+    except ValueError:
+        raise ValueError(f"{value[:40]!r} is not an ISO-8601 time") from None
+    if moment.tzinfo is None:
+        raise ValueError(f"{value[:40]!r} has no time zone (add Z or +00:00)")
+    return moment
+
+
+class TagMetadata(BaseModel):
+    """`metadata` of a tag (§6.5.4, §7.3 item 6): who made it, its version, when it
+    expires, and up to `MAX_FREE_KEYS` free keys with short scalar values (weight, colour,
+    grip, ...), kept and shown but not interpreted."""
+
+    model_config = ConfigDict(extra="allow", frozen=True, str_strip_whitespace=True)
+
+    maker: ShortText | None = None
+    version: Annotated[StrictInt | StrictStr, AfterValidator(_version)] | None = Field(
+        None, description="an integer or 'MAJOR[.MINOR[.PATCH]]'; compared as (major, minor, patch)"
+    )
+    expires: Annotated[StrictInt | StrictStr, AfterValidator(_expiry)] | None = Field(
+        None,
+        description="a tick (the tag is ignored when read after it) or an ISO-8601 time on "
+        "the run's simulated clock (options start_time, seconds_per_tick)",
+    )
+
+    @model_validator(mode="after")
+    def _free_keys(self) -> TagMetadata:
+        extra = self.model_extra or {}
+        if len(extra) > MAX_FREE_KEYS:
+            raise ValueError(f"metadata holds more than {MAX_FREE_KEYS} free keys")
+        for key, value in extra.items():
+            clean_text(key, max_length=32)
+            if isinstance(value, str):
+                if len(value) > 100:
+                    raise ValueError(f"metadata {key!r} has more than 100 characters")
+                clean_text(value)
+            elif isinstance(value, float):
+                if not math.isfinite(value):
+                    raise ValueError(f"metadata {key!r} is not a finite number")
+            elif not isinstance(value, int | bool):
+                raise ValueError(f"metadata {key!r} must be text, a number or a flag")
+        return self
+
+    def free(self) -> dict[str, Any]:
+        return dict(self.model_extra or {})
+
+
 class WirelessTag(_TagModel):
     """The validated content of a wireless tag (figure 3-3)."""
 
@@ -152,6 +244,76 @@ class WirelessTag(_TagModel):
     goals: list[TagGoal] = Field(default_factory=list, max_length=8)
     behaviours: list[TagBehaviour] = Field(default_factory=list, max_length=32)
     propositions: list[Text] = _LIST
+    ontology: OntologySpec | None = Field(
+        None, description="synonyms and is_a of the tag's terms (app.agent.ontology)"
+    )
+    metadata: TagMetadata | None = None
+
+
+@dataclass(frozen=True)
+class Clock:
+    """The run's simulated clock: tick t is `start` + t · `seconds_per_tick` (never the
+    wall clock, so a run stays reproducible)."""
+
+    start: datetime = datetime(2019, 1, 1, tzinfo=UTC)
+    seconds_per_tick: float = 1.0
+
+    def at(self, tick: int) -> datetime:
+        return self.start + timedelta(seconds=tick * self.seconds_per_tick)
+
+
+def expiry_reason(tag: WirelessTag, tick: int, clock: Clock) -> str | None:
+    """Why a tag read at `tick` is expired, or None. An integer expiry is a tick: the tag
+    is ignored when read after it; a time is compared to the simulated clock."""
+    meta = tag.metadata
+    if meta is None or meta.expires is None:
+        return None
+    if isinstance(meta.expires, int):
+        if tick > meta.expires:
+            return f"tag expired at tick {meta.expires} (read at tick {tick}); ignored"
+        return None
+    now = clock.at(tick)
+    if now > parse_time(meta.expires):
+        return (
+            f"tag expired at {meta.expires} (read at tick {tick}, simulated time "
+            f"{now.isoformat()}); ignored"
+        )
+    return None
+
+
+def version_reason(tag: WirelessTag, previous: WirelessTag | None) -> tuple[bool, str | None]:
+    """(whether `tag` replaces `previous`, why it is ignored or None).
+
+    A tag replaces the one accepted before on the same object when both carry metadata
+    with the same maker and a version, and its version is newer; an older or equal one is
+    ignored with the reason. Without maker or version on either, a changed tag is read as
+    before (what it adds is learned, nothing is replaced)."""
+    old = previous.metadata if previous is not None else None
+    new = tag.metadata
+    if old is None or new is None or old.maker is None or old.maker != new.maker:
+        return False, None
+    if old.version is None or new.version is None:
+        return False, None
+    if version_key(new.version) <= version_key(old.version):
+        return False, (
+            f"version {new.version} of {new.maker}'s tag is not newer than version "
+            f"{old.version} already read; ignored"
+        )
+    return True, None
+
+
+def metadata_view(raw: Any) -> dict[str, Any] | None:
+    """A tag's metadata from its raw stored data, validated (None when it has none or it
+    does not validate), for the GUI's tag panel."""
+    if not isinstance(raw, dict) or data_depth(raw) > MAX_DEPTH:
+        return None
+    meta = raw.get("metadata")
+    if not isinstance(meta, dict):
+        return None
+    try:
+        return TagMetadata.model_validate(meta).model_dump(mode="json", exclude_none=True)
+    except ValidationError:
+        return None
 
 
 @dataclass(frozen=True)
@@ -172,6 +334,8 @@ class TagReading:
     object: str
     tag: WirelessTag | None
     rejection: TagRejection | None = None
+    replaces: WirelessTag | None = None
+    """The older version of the same maker's tag this one replaces (`version_reason`)."""
 
 
 def text_depth(text: str, limit: int = MAX_DEPTH) -> int:
@@ -389,8 +553,12 @@ class WirelessTagManager:
         what was last read from the object)."""
         return raw is not None and self._seen.get(object_id) != _digest(raw)
 
-    def read(self, object_id: str, raw: Any) -> TagReading | None:
-        """Read an object's tag; None when this content was read before (or there is none)."""
+    def read(
+        self, object_id: str, raw: Any, *, tick: int = 0, clock: Clock | None = None
+    ) -> TagReading | None:
+        """Read an object's tag at `tick`; None when this content was read before (or there
+        is none). An expired tag, or an older or equal version of the tag read before, is
+        a rejection with its reason (`expiry_reason`, `version_reason`)."""
         if raw is None:
             return None
         digest = _digest(raw)
@@ -401,14 +569,22 @@ class WirelessTagManager:
             self.rejections.pop(object_id, None)
             return None
         tag, reason = self.parse(object_id, raw)
+        replaces = False
+        if tag is not None:
+            previous = self.tags.get(object_id)
+            replaces, old = version_reason(tag, previous)
+            why = expiry_reason(tag, tick, clock or Clock()) or old
+            if why is not None:
+                tag, reason = None, why
         if tag is None:
             rejection = TagRejection(object_id, reason)
             self.rejections[object_id] = rejection
             return TagReading(object_id, None, rejection)
         self.rejections.pop(object_id, None)
+        replaced = self.tags.get(object_id) if replaces else None
         self.tags[object_id] = tag
         self._accepted[object_id] = digest
-        return TagReading(object_id, tag)
+        return TagReading(object_id, tag, replaces=replaced)
 
     def parse(self, object_id: str, raw: Any) -> tuple[WirelessTag | None, str]:
         """Validate raw tag content; (tag, "") or (None, the reason it was rejected).

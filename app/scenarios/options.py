@@ -145,6 +145,28 @@ class OptionsSpec(BaseModel):
         description="F: ticks without progress (while tried) before a goal fails "
         "(default W; 0: goals never fail), table 3-1",
     )
+    ontology: StrictBool | None = Field(
+        None,
+        description="use the scenario's and tags' ontologies (default true; false: "
+        "propositions match only when spelled alike), app.agent.ontology",
+    )
+    start_time: str | None = Field(
+        None,
+        description="the simulated clock's time at tick 0, ISO-8601 with its zone "
+        "(default 2019-01-01T00:00:00Z); tags' time expiries compare with it",
+    )
+    seconds_per_tick: StrictFloat | None = Field(
+        None, gt=0, allow_inf_nan=False, description="simulated seconds per tick (default 1)"
+    )
+
+    @field_validator("start_time")
+    @classmethod
+    def _iso_time(cls, value: str | None) -> str | None:
+        if value is not None:
+            from app.agent.tags import parse_time
+
+            parse_time(value)
+        return value
 
     @model_validator(mode="before")
     @classmethod

@@ -13,6 +13,7 @@ from typing import Annotated, Any
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+from app.agent.ontology import OntologySpec
 from app.engine.network import Parameters
 from app.engine.vocabulary import LinkType, Strategy
 from app.scenarios.options import (
@@ -126,6 +127,11 @@ class ScenarioSpec(_Strict):
         default_factory=OptionsSpec, description="strategy, selection and agent options"
     )
     state: list[str] = Field(default_factory=list, description="initially true propositions")
+    ontology: OntologySpec | None = Field(
+        None,
+        description="synonyms and is_a of the terms in propositions (app.agent.ontology); "
+        "tags may carry their own",
+    )
     goals: list[GoalSpec] = Field(default_factory=list)
     behaviours: list[BehaviourSpec] = Field(default_factory=list)
     links: list[LinkSpec] | None = Field(
