@@ -702,8 +702,10 @@ class Agent:
         if tag.ontology is None or not self.use_ontology:
             return []
         before = self.ontology.version
-        known = self._known_terms(obj)
-        refused = self.ontology.merge(tag.ontology, source=obj, known=known.__contains__)
+        known, protected = self._known_terms(obj)
+        refused = self.ontology.merge(
+            tag.ontology, source=obj, known=known.__contains__, protected=protected.__contains__
+        )
         if self.ontology.version != before:
             self.env.set_ontology(self.ontology)
             self.manager.remap(
@@ -712,21 +714,24 @@ class Agent:
             )
         return [TagRejection(obj, f"ontology entry ignored: {why}") for why in refused]
 
-    def _known_terms(self, obj: str) -> frozenset[str]:
-        """Every term the robot knows without tag `obj`: its senses, the scenario, and the
-        goals, behaviours and propositions of every other source."""
+    def _known_terms(self, obj: str) -> tuple[frozenset[str], frozenset[str]]:
+        """The terms the robot knows without tag `obj` (its senses, the scenario, the goals,
+        behaviours and propositions of every other source), and the protected ones among
+        them: sensed terms and those of other sources' goal conditions."""
         props: list[str] = [*self.env.vocabulary, *self.spec.state]
+        goals: list[str] = []
         for name, record in self.manager.behaviours.items():
             if record.source != obj:
                 b = self.taught.get(name, record.behaviour)
-                props += [*b.preconditions, *b.add, *b.delete, record.behaviour.name]
+                props += [*b.preconditions, *b.add, *b.delete]
         for name, goal in self.manager.goals.items():
             if goal.source != obj:
-                props += [self.taught_conditions.get(name, goal.condition), name]
+                goals.append(self.taught_conditions.get(name, goal.condition))
         for other, tag in self.tags.tags.items():
             if other != obj:
                 props += list(tag.propositions)
-        return known_terms(props)
+        protected = known_terms([*self.env.vocabulary, *goals])
+        return known_terms(props) | protected, protected
 
     def _replace(self, obj: str, tag: Any, older: Any) -> dict[str, Any]:
         """A newer version of a maker's tag: the behaviours the older one taught are

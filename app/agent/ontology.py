@@ -30,15 +30,25 @@ Mug", whose term names a world object, keeps its spelling), else the group's fir
 
 **Untrusted input (tags).** An ontology is bounded (`MAX_GROUPS` groups of at most
 `MAX_GROUP_TERMS` terms, `MAX_IS_A` is_a entries, `MAX_TERMS` terms in a merged
-ontology) and validated: no is_a cycle (through synonyms too), no term broader than its
-own synonym. A tag may relate its own new words to what the robot knows, never two known
-things to each other: a term is *known* when it occurs in a proposition the robot knew
-before reading the tag (its senses, e.g. "Have Mug" for an object named Mug; the
-scenario; goals, behaviours and propositions of other tags) or in the ontology. So a tag's
-synonym group may hold known terms of one class only (two known, different things are
-never made one: a tag cannot make "Have Cup" true by holding the mug when both are world
-objects, nor make "Near" mean "Have"), and an is_a entry needs at least one new term. A
-refused entry is recorded with its reason; the tag's other entries still count. Accepted
+ontology, `MAX_EXPANSION` broader propositions per proposition) and validated: no is_a
+cycle (through synonyms too), no term broader than its own synonym. A tag's behaviours can
+already make any *internal* proposition true, so what an ontology could add to a hostile
+tag's power is changing what the robot *senses* or what other sources' goals and
+behaviours mean. The policy (`merge` with `known` and `protected`):
+
+- a tag's synonym group may hold known terms of one class only: a term is *known* when
+  it occurs in a proposition the robot knew before reading the tag (its senses, e.g. "Have
+  Mug" for an world object named Mug; the scenario; goals, behaviours and propositions of
+  other tags) or is in the ontology. So a tag relates its own new words to known ones,
+  never two known, different things ("Mug" ≡ "Cup" when both are world objects; "Near" ≡
+  "Have"; another tag's "Sugar" ≡ a third's "Salt");
+- a tag's is_a entry may not have a *protected* broader term: one the senses decide
+  (object names, "Have", "Near", "Found", "Hand Empty", ...) or one in another source's
+  goal condition. So no tag makes "Have Cup" true while the robot holds the mug, nor
+  completes another maker's goal by declaration.
+
+A refused entry is recorded with its reason; the tag's other entries still count. The
+scenario's own ontology is trusted (validated for bounds and cycles only). Accepted
 entries stay for the run (behaviours taught by other tags may rely on them).
 """
 
@@ -313,9 +323,12 @@ class Ontology:
         *,
         source: str | None,
         known: Callable[[str], bool] | None = None,
+        protected: Callable[[str], bool] | None = None,
     ) -> list[str]:
         """Add a scenario's (`known` None: trusted) or a tag's ontology; the reasons of the
-        entries refused (module docstring), the others merged in order."""
+        entries refused (module docstring), the others merged in order. `known(key)`: the
+        robot knows the term from another source; `protected(key)`: the term is sensed or
+        in another source's goal condition (no is_a may make it broader)."""
         refused: list[str] = []
         for group in spec.synonyms:
             why = self._add_group(group, known)
@@ -325,7 +338,7 @@ class Ontology:
                 head = self.find(term_key(group[0]))
                 self._entries.append({"synonyms": list(group), "head": head, "source": source})
         for narrow, broad in spec.is_a.items():
-            why = self._add_is_a(narrow, broad, known)
+            why = self._add_is_a(narrow, broad, protected)
             if why:
                 refused.append(why)
             else:
@@ -375,14 +388,14 @@ class Ontology:
         self._changed()
         return ""
 
-    def _add_is_a(self, narrow: str, broad: str, known: Callable[[str], bool] | None) -> str:
+    def _add_is_a(self, narrow: str, broad: str, protected: Callable[[str], bool] | None) -> str:
         a, b = term_key(narrow), term_key(broad)
         if self.find(a) == self.find(b):
             return f"is_a {narrow} → {broad}: a term cannot be broader than itself or a synonym"
-        if _is_known(self.find(a), self, known) and _is_known(self.find(b), self, known):
+        if protected is not None and any(protected(k) for k in self._class_keys(b)):
             return (
-                f"is_a {narrow} → {broad} refused: both terms are known already; a tag may "
-                "only place its own new terms under known ones, or known ones under its own"
+                f"is_a {narrow} → {broad} refused: {broad!r} is sensed or names another "
+                "source's goal, and a tag may not make such a proposition true by declaring it"
             )
         if self._reaches(b, a):
             return f"is_a {narrow} → {broad} would make a cycle"
@@ -395,6 +408,13 @@ class Ontology:
         self._edges.append((a, b))
         self._changed()
         return ""
+
+    def _class_keys(self, key: str) -> list[str]:
+        """Every term key of the class of `key` (itself when it is in none)."""
+        if key not in self._parent:
+            return [key]
+        root = self.find(key)
+        return [k for k in self._parent if self.find(k) == root]
 
     def _spelling(self, key: str, group: list[str]) -> str:
         if key in self._display:
