@@ -123,6 +123,11 @@ class TagOut(BaseModel):
         description="look-alike names on the tag: mixed scripts, or a name that looks like "
         "another known goal or behaviour (e.g. a Cyrillic 'а' in 'Bаke Cake')",
     )
+    metadata: dict[str, Any] | None = Field(
+        None,
+        description="the tag's validated metadata (maker, version, expires, free keys), "
+        "None when it has none (app.agent.tags.TagMetadata)",
+    )
 
 
 class HealthOut(BaseModel):

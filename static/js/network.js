@@ -67,6 +67,7 @@ const details = {
   del: document.getElementById("details-del"),
   action: document.getElementById("details-action"),
   source: document.getElementById("details-source"),
+  matches: document.getElementById("details-matches"),
   whyHint: document.getElementById("details-why-hint"),
   contributions: document.getElementById("details-contributions"),
 };
@@ -83,6 +84,7 @@ let contributions = null; // contributions of the latest tick
 let contributionsFor = null; // whose contributions they are
 let behaviours = new Map(); // name → behaviour from /api/behaviours
 let truths = new Set(); // true propositions (lower case) of the latest tick
+let matches = new Map(); // node id → its ontology matches ("Have Cup ≡ Have Mug"), GET /api/network
 let pendingEnergies = null;
 const rows = new Map(); // node id → {tr, energy, state} of the node table
 
@@ -276,6 +278,7 @@ function showNetwork(network) {
     wanted.set(nodeId(kind, node.id), { id: nodeId(kind, node.id), name: String(node.id), kind, energy: node.energy });
   }
   links = Array.isArray(network.links) ? network.links : [];
+  matches = new Map((network.nodes || []).filter((n) => Array.isArray(n.matches)).map((n) => [nodeId(n.kind || "behaviour", n.id), n.matches]));
   const want = (kind, name) => {
     const id = nodeId(kind, name);
     if (!wanted.has(id)) wanted.set(id, { id, name: String(name), kind, energy: undefined });
@@ -580,6 +583,7 @@ function showDetails(name) {
   fillList(details.del, b ? b.delete : []);
   details.action.textContent = b && b.action ? JSON.stringify(b.action) : "–";
   details.source.textContent = b && b.source ? b.source : "–";
+  fillList(details.matches, matches.get(nodeId("behaviour", name)) || []);
 
   clear(details.contributions);
   const measured = contributionsOf(name);
@@ -634,6 +638,10 @@ function showTags(tags) {
       element("span", { text: tag.accepted ? "read" : "rejected", className: tag.accepted ? "ok" : "bad" }));
     li.append(head);
     if (!tag.accepted && tag.reason) li.append(element("p", { text: `Reason: ${tag.reason}`, className: "tag-reason" }));
+    if (tag.metadata) {
+      const parts = Object.entries(tag.metadata).map(([k, v]) => `${k}: ${v}`);
+      li.append(element("p", { text: `Metadata: ${parts.join(" · ")}`, className: "tag-meta" }));
+    }
     const raw = element("details");
     raw.append(element("summary", { text: "raw JSON" }));
     let text = tag.raw;

@@ -10,7 +10,7 @@ from typing import Any
 
 from fastapi import APIRouter
 
-from app.agent.tags import KnownName, name_warnings, tag_names
+from app.agent.tags import KnownName, metadata_view, name_warnings, tag_names
 from app.store import repository
 from app.web.deps import RunnerDep, SessionDep
 from app.web.schemas import TagOut
@@ -21,7 +21,7 @@ router = APIRouter(prefix="/api/tags", tags=["tags"])
 @router.get("", response_model=list[TagOut])
 def list_tags(runner: RunnerDep, session: SessionDep) -> list[dict[str, Any]]:
     """Every tag read, oldest first; a rejected tag carries its human-readable reason,
-    and any tag its look-alike ``warnings``."""
+    and any tag its look-alike ``warnings`` and its validated ``metadata``."""
     run_id = runner.run_id
     known = [
         KnownName(row.name, "goal", row.source_tag)
@@ -39,6 +39,7 @@ def list_tags(runner: RunnerDep, session: SessionDep) -> list[dict[str, Any]]:
             "reason": row.reason,
             "raw": row.raw,
             "warnings": name_warnings(tag_names(row.raw), known),
+            "metadata": metadata_view(row.raw),
         }
         for row in repository.list_tags(session, run_id=run_id)
     ]
