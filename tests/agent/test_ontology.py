@@ -201,7 +201,7 @@ def test_tag_policy_when_is_a_broader_term_sensed_or_anothers_goal_then_refused(
     o = Ontology()
     [why] = tag_merge(o, OntologySpec(is_a={"Mug": "Cup"}), [])
     assert "is sensed or names another source's goal" in why
-    [why] = tag_merge(o, OntologySpec(is_a={"Dirt": "Cake"}), [], goals=["Cake Baked"])
+    [why] = tag_merge(o, OntologySpec(is_a={"Dirt": "Cake"}), [], goals=("Cake Baked",))
     assert "'Cake'" in why
     assert o.broader("Have Mug") == ()
     assert tag_merge(o, OntologySpec(is_a={"Mug": "Container"}), ["Have Container"]) == []
