@@ -302,6 +302,9 @@ class Agent:
         """Goal name → its condition as taught."""
         self.written_tags: dict[str, Any] = {}
         """Object id → tag content a person wrote on it (script action `write_tag`)."""
+        self.read_raw: dict[str, Any] = {}
+        """Object id → the content last read from its tag (before injected faults): what
+        `tag_raw` shows, also after the tag was rewritten in the same tick."""
         start = options.get("start_time")
         self.clock = Clock(
             parse_time(str(start)) if start is not None else Clock.start,
@@ -623,6 +626,7 @@ class Agent:
             try:
                 raw = self._tag_of(obj)
                 if self.tags.is_new(obj, raw):
+                    self.read_raw[obj] = raw
                     raw = self.sim.faults.read_tag(obj, raw)  # injected tag failure
                 reading = self.tags.read(obj, raw, tick=self.tick_count, clock=self.clock)
             except Exception as exc:  # a broken tag never stops the robot (table 3-1)
@@ -977,7 +981,9 @@ class Agent:
         None for an unknown object or one without a tag.
         """
         try:
-            raw = self._tag_of(object_id)
+            raw = (
+                self.read_raw[object_id] if object_id in self.read_raw else self._tag_of(object_id)
+            )
         except KeyError:
             return None
         if raw is None:
