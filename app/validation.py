@@ -13,6 +13,10 @@ author meant, found by reading the scenario and every tag in it the way the robo
 - map markers no object uses (those cells are plain floor);
 - a tag the wireless tag manager would reject, with its reason (a deliberately broken tag
   is a valid experiment, so this is a warning).
+
+With ontologies (the scenario's and its tags', `app.agent.ontology`; unless the option
+`ontology` is false) propositions and targets are compared as the robot would after
+reading every tag: canonical, add lists expanded by is_a.
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
+from app.agent.ontology import Ontology, OntologySpec
 from app.agent.tags import WirelessTagManager
 from app.agent.world_spec import WorldSpec
 from app.engine.model import normalise
@@ -78,6 +83,7 @@ def validate(ref: str, overrides: Iterable[str] = ()) -> Report:
     goals = [g.condition or g.name for g in spec.goals]
     possible = set(spec.state)
     objects: list[str] = []
+    ontologies: list[OntologySpec] = [spec.ontology] if spec.ontology is not None else []
     if spec.world is not None:
         world = WorldSpec.model_validate(spec.world)
         objects = [o.name for o in world.objects] + [o.id for o in world.objects]
@@ -94,6 +100,8 @@ def validate(ref: str, overrides: Iterable[str] = ()) -> Report:
                 continue
             goals += [g.condition or g.name for g in tag.goals]
             possible.update(tag.propositions)
+            if tag.ontology is not None:
+                ontologies.append(tag.ontology)
             behaviours += [
                 _Behaviour(
                     b.name,
@@ -104,12 +112,43 @@ def validate(ref: str, overrides: Iterable[str] = ()) -> Report:
                 )
                 for j, b in enumerate(tag.behaviours)
             ]
+    if ontologies and spec.options.as_dict().get("ontology", True):
+        behaviours, goals, possible = _through(ontologies, behaviours, goals, possible, objects)
     if spec.links is None:
         report.warnings += _serving_no_goal(behaviours, goals)
         report.warnings += _never_true(behaviours, possible)
     if spec.world is not None:
         report.warnings += _missing_targets(behaviours, objects)
     return report
+
+
+def _through(
+    ontologies: list[OntologySpec],
+    behaviours: list[_Behaviour],
+    goals: list[str],
+    possible: set[str],
+    objects: list[str],
+) -> tuple[list[_Behaviour], list[str], set[str]]:
+    """Behaviours, goal conditions and possible propositions as the robot sees them once
+    every ontology is merged (each entry taken as accepted)."""
+    merged = Ontology()
+    for spec in ontologies:
+        merged.merge(spec, source=None)
+    mapped = []
+    for b in behaviours:
+        action = b.action
+        if isinstance(action, dict) and isinstance(action.get("target"), str):
+            action = {**action, "target": merged.resolve_target(action["target"], objects)}
+        mapped.append(
+            _Behaviour(
+                b.name,
+                b.where,
+                tuple(merged.canonicalise(p) for p in b.preconditions),
+                tuple(merged.expand(b.add)),
+                action,
+            )
+        )
+    return mapped, [merged.canonicalise(g) for g in goals], set(merged.expand(possible))
 
 
 def _unused_markers(world: WorldSpec) -> list[str]:
