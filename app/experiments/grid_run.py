@@ -38,7 +38,8 @@ from typing import Any, Literal
 
 from app.agent.agent import Agent, TickResult, counts_for_objective
 from app.agent.planner_agent import PlannerAgent
-from app.agent.tags import WirelessTagManager
+from app.agent.ontology import Ontology
+from app.agent.tags import WirelessTagManager, expiry_reason
 from app.engine.vocabulary import GoalStatus
 from app.experiments.oscillation import detect_oscillation, progress_flags
 from app.experiments.stuck import detect_stuck
@@ -48,20 +49,37 @@ from app.sim.planner import optimal_plan
 
 
 def optimal_ticks(spec: ScenarioSpec, seed: int) -> int | None:
-    """The omniscient optimum for the objective of `spec` with the placement of `seed`."""
+    """The omniscient optimum for the objective of `spec` with the placement of `seed`.
+
+    It knows every object's last tag (a script's `write_tag` applied) and every ontology
+    (the scenario's, then the tags' in object order, each entry taken as accepted)."""
     agent = Agent.from_scenario(spec, seed=seed)
     manager = WirelessTagManager(agent.world_spec.max_tag_bytes)
     behaviours = [behaviour_from_spec(b) for b in spec.behaviours]
     internal = list(spec.state)
     conditions = {g.name: g.condition or g.name for g in spec.goals}
+    written = {e.object: e.tag for e in agent.script if e.action == "write_tag"}
+    ontology = Ontology()
+    if spec.ontology is not None:
+        ontology.merge(spec.ontology, source=None)
     for obj in agent.sim.config.objects:
-        tag, _reason = manager.parse(obj.id, obj.tag) if obj.tag is not None else (None, "")
-        if tag is None:
+        raw = written.get(obj.id, obj.tag)
+        tag, _reason = manager.parse(obj.id, raw) if raw is not None else (None, "")
+        if tag is None or expiry_reason(tag, 0, agent.clock) is not None:
             continue
         internal += tag.propositions
         for g in tag.goals:
             conditions.setdefault(g.name, g.condition or g.name)
         behaviours += [b.to_behaviour() for b in tag.behaviours]
+        if tag.ontology is not None:
+            ontology.merge(tag.ontology, source=None)
+    expand = None
+    if ontology and agent.use_ontology:
+        names = list(agent.object_names.values())
+        behaviours = [ontology.behaviour(b, names) for b in behaviours]
+        internal = [ontology.canonicalise(p) for p in internal]
+        conditions = {k: ontology.canonicalise(c) for k, c in conditions.items()}
+        expand = ontology.expand
     objective = agent.world_spec.objective or [
         name for name, cond in conditions.items() if counts_for_objective(cond)
     ]
@@ -69,7 +87,12 @@ def optimal_ticks(spec: ScenarioSpec, seed: int) -> int | None:
         return None
     cells = {o.id: o.cell for o in agent.sim.state().objects if o.cell is not None}
     plan = optimal_plan(
-        agent.sim.config, cells, behaviours, internal, [conditions[n] for n in objective]
+        agent.sim.config,
+        cells,
+        behaviours,
+        internal,
+        [conditions[n] for n in objective],
+        expand=expand,
     )
     return plan.ticks if plan is not None else None
 

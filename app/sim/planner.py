@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import heapq
 import itertools
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
 from app.engine.model import Behaviour, normalise
@@ -64,18 +64,22 @@ def optimal_plan(
     goals: Iterable[str],
     *,
     max_states: int = DEFAULT_MAX_STATES,
+    expand: Callable[[Iterable[str]], Iterable[str]] | None = None,
 ) -> Plan | None:
     """The shortest plan (in ticks) that makes every proposition of `goals` true.
 
     `cells` gives where each object stands; `internal` the true internal propositions at
     the start. Returns None when the goals cannot be reached (or more than `max_states`
-    states would have to be searched).
+    states would have to be searched). `expand` maps the sensed propositions of a state to
+    what they also mean (an ontology's canonical and broader forms, `app.agent.ontology`).
     """
     internal, goals = list(internal), list(goals)
-    plan = _Search(config, cells, behaviours, put_down=False).run(internal, goals, max_states)
-    if plan is not None:
-        return plan
-    return _Search(config, cells, behaviours, put_down=True).run(internal, goals, max_states)
+    for put_down in (False, True):
+        search = _Search(config, cells, behaviours, put_down=put_down, expand=expand)
+        plan = search.run(internal, goals, max_states)
+        if plan is not None:
+            return plan
+    return None
 
 
 class _Search:
@@ -88,12 +92,17 @@ class _Search:
         behaviours: Sequence[Behaviour],
         *,
         put_down: bool = True,
+        expand: Callable[[Iterable[str]], Iterable[str]] | None = None,
     ) -> None:
         self.config = config
         self.cells = dict(cells)
         self.specs = {o.id: o for o in config.objects}
         self.names = {o.id: o.name for o in config.objects}
-        self.sensed = frozenset(normalise(p) for p in sensed_vocabulary(self.names.values()))
+        self.expand = expand
+        vocabulary = sensed_vocabulary(self.names.values())
+        if expand is not None:
+            vocabulary = [*vocabulary, *expand(vocabulary)]
+        self.sensed = frozenset(normalise(p) for p in vocabulary)
         self.actions: list[tuple[Behaviour, Action]] = []
         for b in behaviours:
             try:
@@ -168,6 +177,8 @@ class _Search:
             held_name=self.names[node.hand] if node.hand is not None else None,
             unexplored=False,
         )
+        if self.expand is not None:
+            sensed_now = list(self.expand(sensed_now))
         return node.internal | frozenset(normalise(p) for p in sensed_now)
 
     def distance_map(self, start: Cell, occupied: frozenset[Cell]) -> dict[Cell, int]:
