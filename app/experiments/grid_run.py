@@ -37,8 +37,8 @@ from collections.abc import Hashable
 from typing import Any, Literal
 
 from app.agent.agent import Agent, TickResult, counts_for_objective
-from app.agent.planner_agent import PlannerAgent
 from app.agent.ontology import Ontology
+from app.agent.planner_agent import PlannerAgent
 from app.agent.tags import WirelessTagManager, expiry_reason
 from app.engine.vocabulary import GoalStatus
 from app.experiments.oscillation import detect_oscillation, progress_flags

@@ -11,7 +11,7 @@ from typing import Any
 import pytest
 
 from app.agent.agent import Agent
-from app.experiments.grid_run import run_grid
+from app.experiments.grid_run import optimal_ticks, run_grid
 from app.experiments.sweep import sweep
 from app.scenarios.loader import builtin_names, load_scenario
 
@@ -36,7 +36,7 @@ def test_world_when_loaded_then_dbn_cake_configuration_and_its_sweeps_documented
     spec, cake = load_scenario(name), load_scenario("dbn-cake")
     assert (spec.strategy, spec.params, spec.options) == (cake.strategy, cake.params, cake.options)
     assert spec.expected is not None
-    assert spec.expected["sweep"]["command"] == f"dbn sweep {name} --seeds 50 --json --no-optimum"
+    assert spec.expected["sweep"]["command"] == f"dbn sweep {name} --seeds 50 --json"
     assert spec.expected["without"]["command"].startswith(f"dbn sweep {name} --seeds 50 --json")
     assert "What it tests" in spec.description
 
@@ -148,6 +148,16 @@ def test_office_when_written_tag_and_snapshot_then_restored_run_identical() -> N
     for _ in range(80):
         a, b = agent.tick(), copy.tick()
         assert (a.selected, a.state, a.tags_replaced) == (b.selected, b.state, b.tags_replaced)
+
+
+def test_optimum_when_ontology_and_rewritten_tag_then_known_to_the_omniscient_planner() -> None:
+    cafe = load_scenario("cafe-ontology")
+    best = optimal_ticks(cafe, 0)
+    assert best is not None
+    assert best <= summary("cafe-ontology", [])["ticks"]
+    assert optimal_ticks(load_scenario("cafe-ontology", WITHOUT["cafe-ontology"]), 0) is None
+    office = optimal_ticks(load_scenario("office-versions"), 0)
+    assert office is not None  # version 1.1's Print (1.0's needs toner nobody has)
 
 
 @pytest.mark.slow
