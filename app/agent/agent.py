@@ -36,7 +36,8 @@ Options the agent reads from the scenario's `options` (the rest go to the engine
   C(t) = {x executable now, not executable at t−1, pre(x) ∩ add(b(t−1)) ≠ ∅}: the
   behaviours that b(t−1) has just enabled (arriving next to the flour enables
   `Pick up Flour`, holding it enables `Add Flour`), except one that reverses b(t−1)
-  (`_undoes`: `Put down Flour` right after `Pick up Flour`, or the other way round).
+  (`app.agent.commitment.undoes`: `Put down Flour` right after `Pick up Flour`, or the
+  other way round).
   κ = 0 (the thesis) switches it off;
 - `relevance` (default false; an extension after §6.5.2 and §7.3 item 2, "utilizing the
   relevance of observations"): a goal's motivation also scales the environment input of
@@ -50,6 +51,10 @@ Options the agent reads from the scenario's `options` (the rest go to the engine
   keeps the goal strength its parameters were fitted with (γ·s·m per goal link);
 - `planning` w (default 0, the pure network): the hybrid look-ahead of
   `app.agent.lookahead` adds w·γ·m'·2^(−k) to the k-th behaviour of each goal's plan;
+- `subnetwork_activation` (`keep`, `reset`): hierarchical networks (`app.agent.hierarchy`):
+  a selected high-level behaviour runs its own sub-network, whose low-level selection is
+  what acts; the top-level intention stays on the high-level behaviour while it is under
+  way (until its sub-goals hold);
 - `stuck_window` W (default from the map, `app.agent.progress.stuck_window`) and
   `failure_window` F (default W; 0: goals never fail): progress, failed goals and their
   retry (`app.agent.progress`). After the action, every goal's progress is judged; goals
@@ -68,7 +73,18 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from app.agent.commitment import Intention as _Intention
+from app.agent.commitment import committed_behaviours, under_way
 from app.agent.environment import EnvironmentManager
+from app.agent.hierarchy import (
+    Descent,
+    Hierarchy,
+    LevelRecord,
+    SubNetwork,
+    fallback,
+    path_name,
+    with_fallback,
+)
 from app.agent.lookahead import GoalPlan, Lookahead, add_bonus
 from app.agent.network_manager import (
     BehaviourNetworkManager,
@@ -100,6 +116,7 @@ AGENT_OPTIONS = frozenset(
         "planning",
         "stuck_window",
         "failure_window",
+        "subnetwork_activation",
     }
 )
 """Scenario options read by the agent and not passed to the engine."""
@@ -112,14 +129,6 @@ def counts_for_objective(condition: str) -> bool:
     """Whether a goal with this condition is part of the default objective (world key
     `objective` unset): every goal that is not about exploring."""
     return condition.casefold() != "explored"
-
-
-def _undoes(x: Behaviour, done: Behaviour) -> bool:
-    """Whether x reverses `done`: it deletes some of what `done` added and adds back some of
-    what `done` deleted, one of the two entirely (Put down after Pick up, Pick up after Put
-    down; not Mix after Add Sugar, which keeps Sugar). Committing to it would loop."""
-    takes_back = done.add_keys & x.delete_keys and done.delete_keys & x.add_keys
-    return bool(takes_back) and (done.add_keys <= x.delete_keys or done.delete_keys <= x.add_keys)
 
 
 class ScriptTrigger(BaseModel):
@@ -183,6 +192,13 @@ class TickResult:
     """Goals taking part after this tick."""
     plan: tuple[str, ...] = ()
     """The look-ahead's (or the planner agent's) plan for the most wanted goal."""
+    subnetworks: tuple[LevelRecord, ...] = ()
+    """The sub-networks that decided under a selected high-level behaviour, top down
+    (`app.agent.hierarchy`)."""
+    executed: str | None = None
+    """The low-level behaviour whose action ran, when `selected` is high-level."""
+    succeeded: tuple[str, ...] = ()
+    """High-level behaviours that succeeded this tick (paths, deepest first)."""
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready data."""
@@ -211,6 +227,18 @@ class TickResult:
             "progressed": list(self.progressed),
             "taking_part": list(self.taking_part),
             "plan": list(self.plan),
+            **self._hierarchy_dict(),
+        }
+
+    def _hierarchy_dict(self) -> dict[str, Any]:
+        """`subnetworks`, `executed`, `succeeded`: only in ticks where a sub-network ran,
+        so runs without hierarchy keep their records byte for byte."""
+        if not self.subnetworks and not self.succeeded:
+            return {}
+        return {
+            "subnetworks": [level.as_dict() for level in self.subnetworks],
+            "executed": self.executed,
+            "succeeded": list(self.succeeded),
         }
 
 
@@ -233,16 +261,6 @@ class _TickStart:
     read: list[str]
     rejected: list[TagRejection]
     state: WorldState
-
-
-@dataclass
-class _Intention:
-    """What the commitment extension remembers between ticks."""
-
-    behaviour: str | None = None
-    ok: bool = False
-    moving: bool = False
-    executable: frozenset[str] = frozenset()
 
 
 class Agent:
@@ -278,8 +296,19 @@ class Agent:
             self.manager.add_goal(
                 goal.name, goal.condition, goal.motivation, source=None, initial=True
             )
+        self.hierarchy = Hierarchy(
+            strategy=str(spec.strategy),
+            params=self.params,
+            options=self.engine_options,
+            motivation_scale=self.motivation_scale,
+            commitment=self.commitment,
+            relevance=self.relevance,
+            activation=options.get("subnetwork_activation", "keep"),
+        )
         for b in spec.behaviours:
-            self.manager.add_behaviour(behaviour_from_spec(b), None)
+            behaviour = behaviour_from_spec(b)
+            if self.manager.add_behaviour(behaviour, None) and b.network is not None:
+                self.hierarchy.add(behaviour, SubNetwork.from_entry(b.network))
         self.rng = random.Random(f"dbn-engine-{seed}")
         self.activation: dict[str, float] = {}
         self.energies: dict[str, float] = {}
@@ -382,15 +411,31 @@ class Agent:
             self.energies = dict(decision.energies)
         else:
             decision, refused = self._chosen(choice, behaviours, state)
+        if self.hierarchy.networks and decision.selected is not None:
+            blocked = self.hierarchy.blocked((), decision.executable, state)
+            order = [b.name for b in behaviours]
+            decision = with_fallback(decision, fallback(decision, blocked, order))
+        descent = self.hierarchy.descend(decision.selected, state, self.rng)
 
-        result, action, message = self._act(decision)
+        result, action, message = self._act(self._runs(decision.selected, descent))
+        failed = bool(message) or not result.ok
         message = message or refused
         self._see(result.state)
+        succeeded = self.hierarchy.settle(descent, self.env, result.state) if descent else []
         after = self.env.world_state(result.state)
         completed = self.manager.complete_achieved(after)
         changes += self._record(completed, "robot")
-        self._remember(decision, result, action)
-        failed = action is None and decision.selected is not None or not result.ok
+        kept = self._remember(decision, result, action)
+        if descent is not None:
+            self.hierarchy.remember(
+                descent,
+                succeeded,
+                ok=result.ok and action is not None,
+                leaf_under_way=under_way(action, result),
+                keep=kept,
+            )
+            if not kept and (decision.selected,) not in succeeded and self.intention.ok:
+                self.intention.moving = True  # a high-level behaviour under way
         verdict = self._judge(
             after,
             decision.selected,
@@ -425,6 +470,9 @@ class Agent:
             progressed=progressed,
             taking_part=tuple(n for n, g in self.manager.goals.items() if g.takes_part),
             plan=next((p.plan.steps for p in self.plans if p.plan is not None), ()),
+            subnetworks=descent.levels if descent is not None else (),
+            executed=descent.leaf.name if descent is not None and descent.leaf else None,
+            succeeded=tuple(path_name(p) for p in succeeded),
         )
         for hook in self.hooks:
             try:
@@ -489,7 +537,9 @@ class Agent:
         """The symbolic model of the known behaviours (all of them by default) as the
         robot knows the world now: remembered cells, objects it has seen."""
         if behaviours is None:
-            behaviours = [r.behaviour for r in self.manager.behaviours.values()]
+            behaviours = self.hierarchy.flatten(
+                r.behaviour for r in self.manager.behaviours.values()
+            )
         names = self.object_names
         memory = self.sim.memory
         cells = {names[i]: c for i, c in memory.objects.items() if i in names}
@@ -531,6 +581,7 @@ class Agent:
             for b in serving:
                 behaviour = self.manager.behaviours[b].behaviour
                 props |= behaviour.pre_keys | behaviour.add_keys | behaviour.delete_keys
+                props |= self.hierarchy.propositions(b)
                 explores = explores or (behaviour.action or {}).get("type") == "explore"
             named = sum(
                 1
@@ -613,8 +664,10 @@ class Agent:
                 owner = self._defined_by(b.name, "behaviour", obj)
                 if owner is not None:
                     rejected.append(TagRejection(obj, owner))
-                elif self.manager.add_behaviour(b.to_behaviour(), obj):
+                elif self.manager.add_behaviour(behaviour := b.to_behaviour(), obj):
                     behaviours.append(b.name)
+                    if b.network is not None:
+                        self.hierarchy.add(behaviour, SubNetwork.from_entry(b.network))
             self.env.add_initial(tag.propositions)
         return goals, behaviours, read, rejected
 
@@ -641,23 +694,9 @@ class Agent:
 
     def _committed(self, behaviours: list[Behaviour], state: WorldState) -> list[str]:
         """The commitment extension's C(t) (module docstring); [] when it is off."""
-        last = self.intention
-        if self.commitment <= 0 or last.behaviour is None or not last.ok:
+        if self.commitment <= 0:
             return []
-        by_name = {b.name: b for b in behaviours}
-        if last.moving:
-            return [last.behaviour] if last.behaviour in by_name else []
-        done = by_name.get(last.behaviour) or self._known(last.behaviour)
-        if done is None:
-            return []
-        return [
-            b.name
-            for b in behaviours
-            if b.name not in last.executable
-            and b.is_executable(state)
-            and b.pre_keys & done.add_keys
-            and not _undoes(b, done)
-        ]
+        return committed_behaviours(self.intention, behaviours, state, self._known)
 
     def _chosen(
         self, choice: Choice, behaviours: list[Behaviour], state: WorldState
@@ -683,10 +722,16 @@ class Agent:
         record = self.manager.behaviours.get(name)
         return record.behaviour if record is not None else None
 
-    def _act(self, decision: Decision) -> tuple[StepResult, Action | None, str]:
-        if decision.selected is None:
+    def _runs(self, selected: str | None, descent: Descent | None) -> Behaviour | None:
+        """The behaviour whose action runs: the selected one, or, under a high-level
+        behaviour, the low-level one its sub-networks chose (None: the robot waits)."""
+        if descent is not None:
+            return descent.leaf
+        return self.manager.behaviours[selected].behaviour if selected is not None else None
+
+    def _act(self, behaviour: Behaviour | None) -> tuple[StepResult, Action | None, str]:
+        if behaviour is None:
             return self.sim.step(Action(ActionType.WAIT)), None, ""
-        behaviour = self.manager.behaviours[decision.selected].behaviour
         try:
             action = Action.from_data(behaviour.action)
         except ValueError as exc:
@@ -704,8 +749,9 @@ class Agent:
             self.used_by[result.used] = behaviour.name
         return result, action, ""
 
-    def _remember(self, decision: Decision, result: StepResult, action: Action | None) -> None:
-        """Keep what the commitment extension needs for the next tick.
+    def _remember(self, decision: Decision, result: StepResult, action: Action | None) -> bool:
+        """Keep what the commitment extension needs for the next tick; True when the
+        intention was kept as it was.
 
         A failed action leaves the intention as it was, so a committed behaviour is retried
         rather than dropped (a transient failure, table 3-1), for at most RETRY_LIMIT
@@ -713,20 +759,15 @@ class Agent:
         """
         if action is not None and not result.ok and self.retries < RETRY_LIMIT:
             self.retries += 1
-            return
+            return True
         self.retries = 0
-        moving = False
-        if action is not None and result.moved:
-            if action.type is ActionType.GO_TO:
-                moving = bool(result.state.path)
-            elif action.type is ActionType.EXPLORE:
-                moving = result.state.unexplored and not result.state.seen
         self.intention = _Intention(
             behaviour=decision.selected,
             ok=result.ok and action is not None,
-            moving=moving,
+            moving=under_way(action, result),
             executable=decision.executable,
         )
+        return False
 
     def _record(self, changes: list[GoalChange], origin: str) -> list[dict[str, Any]]:
         out = []
@@ -863,6 +904,9 @@ class Agent:
             {"id": b.name, "kind": "behaviour", "energy": self.energies.get(b.name, 0.0)}
             for b in behaviours
         ]
+        for node in nodes:
+            if node["kind"] == "behaviour" and self.hierarchy.is_high_level(node["id"]):
+                node["subnetwork"] = self.hierarchy.view((node["id"],), state)
         taken = {n["id"] for n in nodes}
         for link in links:
             if link.source not in taken:
@@ -959,6 +1003,7 @@ class Agent:
             "retries": self.retries,
             "progress": self.progress.to_data(),
             "seen_objects": sorted(self.seen_objects),
+            "hierarchy": self.hierarchy.to_data(),
         }
         json.dumps(data)  # fail here, not in the caller, if something is not JSON
         return data
@@ -1001,4 +1046,6 @@ class Agent:
         if "progress" in snapshot:
             agent.progress.load_data(snapshot["progress"])
         agent.seen_objects = set(snapshot.get("seen_objects", ()))
+        if "hierarchy" in snapshot:
+            agent.hierarchy.load_data(snapshot["hierarchy"])
         return agent

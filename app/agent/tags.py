@@ -57,6 +57,7 @@ from pydantic import (
 )
 
 from app.engine.model import Behaviour
+from app.scenarios.subnetworks import duplicate_names, network_problem
 from app.sim.world import Action
 
 DEFAULT_MAX_BYTES = 4096
@@ -131,16 +132,50 @@ class TagBehaviour(_TagModel):
     add: list[Text] = _LIST
     delete: list[Text] = _LIST
     action: TagAction | None = None
+    network: TagNetwork | None = None
+    """A high-level behaviour's own sub-network (`app.agent.hierarchy`); bounded by
+    `app.scenarios.subnetworks` when the tag is read."""
+
+    @model_validator(mode="after")
+    def _acts_through_network(self) -> TagBehaviour:
+        if self.network is not None and self.action is not None:
+            raise ValueError("a behaviour with a network acts through it and has no action")
+        return self
 
     def to_behaviour(self) -> Behaviour:
-        """The engine's behaviour taught by this tag entry."""
+        """The engine's behaviour taught by this tag entry (a high-level one with an empty
+        add list adds its sub-goals' conditions)."""
+        add = tuple(self.add)
+        if not add and self.network is not None:
+            add = tuple(g.condition or g.name for g in self.network.goals)
         return Behaviour(
             self.name,
             tuple(self.preconditions),
-            tuple(self.add),
+            add,
             tuple(self.delete),
             self.action.to_action() if self.action is not None else None,
         )
+
+
+class TagNetwork(_TagModel):
+    """A sub-network on a tag: goals and behaviours, as a tag's own."""
+
+    goals: list[TagGoal] = Field(min_length=1, max_length=8)
+    behaviours: list[TagBehaviour] = Field(min_length=1, max_length=32)
+
+    @model_validator(mode="after")
+    def _unique_names(self) -> TagNetwork:
+        for kind, names in (
+            ("goals", [g.name for g in self.goals]),
+            ("behaviours", [b.name for b in self.behaviours]),
+        ):
+            twice = duplicate_names(names)
+            if twice:
+                raise ValueError(f"the network names {kind} twice: {', '.join(twice)}")
+        return self
+
+
+TagBehaviour.model_rebuild()
 
 
 class WirelessTag(_TagModel):
@@ -445,6 +480,9 @@ class WirelessTagManager:
             duplicates = sorted({n for n in names if names.count(n) > 1})
             if duplicates:
                 return None, f"tag names {kind} twice: {', '.join(duplicates)}"
+        problem = network_problem(tag.behaviours)
+        if problem is not None:
+            return None, f"tag does not fit the tag format: {problem}"
         return tag, ""
 
     # --- snapshots -----------------------------------------------------------------------

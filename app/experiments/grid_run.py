@@ -37,12 +37,12 @@ from collections.abc import Hashable
 from typing import Any, Literal
 
 from app.agent.agent import Agent, TickResult, counts_for_objective
+from app.agent.hierarchy import flatten_entries
 from app.agent.planner_agent import PlannerAgent
 from app.agent.tags import WirelessTagManager
 from app.engine.vocabulary import GoalStatus
 from app.experiments.oscillation import detect_oscillation, progress_flags
 from app.experiments.stuck import detect_stuck
-from app.scenarios.build import behaviour_from_spec
 from app.scenarios.schema import ScenarioSpec
 from app.sim.planner import optimal_plan
 
@@ -51,7 +51,7 @@ def optimal_ticks(spec: ScenarioSpec, seed: int) -> int | None:
     """The omniscient optimum for the objective of `spec` with the placement of `seed`."""
     agent = Agent.from_scenario(spec, seed=seed)
     manager = WirelessTagManager(agent.world_spec.max_tag_bytes)
-    behaviours = [behaviour_from_spec(b) for b in spec.behaviours]
+    behaviours = flatten_entries(spec.behaviours)
     internal = list(spec.state)
     conditions = {g.name: g.condition or g.name for g in spec.goals}
     for obj in agent.sim.config.objects:
@@ -61,7 +61,7 @@ def optimal_ticks(spec: ScenarioSpec, seed: int) -> int | None:
         internal += tag.propositions
         for g in tag.goals:
             conditions.setdefault(g.name, g.condition or g.name)
-        behaviours += [b.to_behaviour() for b in tag.behaviours]
+        behaviours += flatten_entries(tag.behaviours)
     objective = agent.world_spec.objective or [
         name for name, cond in conditions.items() if counts_for_objective(cond)
     ]
@@ -109,11 +109,15 @@ TICK_KEYS = (
     "faults",
 )
 """The fields of `TickResult.as_dict` a run records per tick, in this order."""
+HIERARCHY_KEYS = ("subnetworks", "executed", "succeeded")
+"""Recorded too in ticks where a sub-network ran (`app.agent.hierarchy`)."""
 
 
 def _tick_record(r: TickResult) -> dict[str, Any]:
     data = r.as_dict()
-    return {key: data[key] for key in TICK_KEYS}
+    record = {key: data[key] for key in TICK_KEYS}
+    record.update((key, data[key]) for key in HIERARCHY_KEYS if key in data)
+    return record
 
 
 def run_grid(

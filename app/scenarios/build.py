@@ -9,10 +9,15 @@ from app.scenarios.schema import BehaviourSpec, GoalSpec, ScenarioSpec
 
 
 def behaviour_from_spec(spec: BehaviourSpec) -> Behaviour:
+    """The engine's behaviour; a high-level one (with a `network`) whose add list is empty
+    adds its sub-goals' conditions (`app.agent.hierarchy`)."""
+    add = tuple(spec.add)
+    if not add and spec.network is not None:
+        add = tuple(g.condition or g.name for g in spec.network.goals)
     return Behaviour(
         name=spec.name,
         preconditions=tuple(spec.preconditions),
-        add=tuple(spec.add),
+        add=add,
         delete=tuple(spec.delete),
         action=spec.action,
     )

@@ -145,6 +145,12 @@ class OptionsSpec(BaseModel):
         description="F: ticks without progress (while tried) before a goal fails "
         "(default W; 0: goals never fail), table 3-1",
     )
+    subnetwork_activation: Literal["keep", "reset"] | None = Field(
+        None,
+        description="a sub-network whose high-level behaviour loses selection mid-way: "
+        "'keep' (default) resumes from its carried activation when the behaviour is "
+        "selected again, 'reset' starts it from zero (app.agent.hierarchy)",
+    )
 
     @model_validator(mode="before")
     @classmethod

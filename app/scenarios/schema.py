@@ -20,6 +20,7 @@ from app.scenarios.options import (
     OptionsSpec,
     with_recommended_configuration,
 )
+from app.scenarios.subnetworks import duplicate_names, network_problem
 from app.sim.faults import FaultRates
 from app.sim.world import Action
 
@@ -64,6 +65,14 @@ class BehaviourSpec(_Strict):
         '{"type": "put_down"}',
     )
 
+    network: NetworkSpec | None = Field(
+        None,
+        description="a high-level behaviour's own sub-network (goals and behaviours, "
+        "nested at most 3 deep): while the behaviour is selected its sub-network chooses "
+        "what runs; it succeeds (its add and delete lists apply) when every sub-goal holds; "
+        "an empty add list means the sub-goals' conditions; no action of its own",
+    )
+
     @field_validator("action")
     @classmethod
     def _understood(cls, value: dict[str, Any] | None) -> dict[str, Any] | None:
@@ -71,6 +80,33 @@ class BehaviourSpec(_Strict):
         if value is not None:
             Action.from_data(value)
         return value
+
+    @model_validator(mode="after")
+    def _acts_through_network(self) -> BehaviourSpec:
+        if self.network is not None and self.action is not None:
+            raise ValueError("a behaviour with a network acts through it and has no action")
+        return self
+
+
+class NetworkSpec(_Strict):
+    """A sub-network (`app.agent.hierarchy`): its goals and the behaviours that serve them."""
+
+    goals: list[GoalSpec] = Field(min_length=1, max_length=32)
+    behaviours: list[BehaviourSpec] = Field(min_length=1, max_length=64)
+
+    @model_validator(mode="after")
+    def _unique_names(self) -> NetworkSpec:
+        for kind, names in (
+            ("goal", [g.name for g in self.goals]),
+            ("behaviour", [b.name for b in self.behaviours]),
+        ):
+            twice = duplicate_names(names)
+            if twice:
+                raise ValueError(f"duplicate {kind} names in the network: {twice}")
+        return self
+
+
+BehaviourSpec.model_rebuild()
 
 
 Probability = Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)]
@@ -159,6 +195,13 @@ class ScenarioSpec(_Strict):
         if duplicates:
             raise ValueError(f"duplicate behaviour names: {duplicates}")
         return value
+
+    @model_validator(mode="after")
+    def _bounded_networks(self) -> ScenarioSpec:
+        problem = network_problem(self.behaviours)
+        if problem is not None:
+            raise ValueError(problem)
+        return self
 
     @model_validator(mode="after")
     def _links_name_nodes(self) -> ScenarioSpec:

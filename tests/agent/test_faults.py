@@ -8,7 +8,8 @@ from typing import Any
 
 import pytest
 
-from app.agent.agent import Agent, _undoes
+from app.agent.agent import Agent
+from app.agent.commitment import undoes as _undoes
 from app.engine.model import Behaviour
 from app.experiments.grid_run import run_grid
 from app.scenarios.loader import ScenarioError, load_scenario
