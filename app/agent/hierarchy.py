@@ -24,13 +24,16 @@ behaviours, on a tag or in a scenario; bounds in `app.scenarios.subnetworks`) is
   propositions and its sub-network (and those under it) start afresh next time. One whose
   sub-goals hold already when it is selected succeeds at once and the robot waits that
   tick (as a behaviour without an action does).
-- **Blocked.** Inside a sub-network a behaviour *advances* when it would change the state
-  (add(B) ⊄ S or del(B) ∩ S ≠ ∅): `Go to Kettle` next to the kettle does not, and a
-  sub-network has no exploring of its own to fall back on, so it would idle there. A
-  high-level behaviour *can act* when its sub-goals all hold or some behaviour of its
-  sub-network is executable, advances and (if high-level) can act. A selection that
-  cannot act (a high-level behaviour that cannot act, at any level, or a sub-network's
-  behaviour that does not advance) is treated as not executable this tick: the selection
+- **Blocked.** A sub-network has no exploring of its own to fall back on, so it must not
+  idle or wander. A sub-goal is *open* when its condition is false and reachable from the
+  state by the sub-network's own behaviours with delete lists ignored (the relaxed
+  fixpoint R = S ∪ ⋃{add(B) : pre(B) ⊆ R} over the flattened sub-network, `flatten`): a
+  tea network whose robot holds the bread has no open goal, since nothing in it empties
+  the hand. Inside a sub-network a behaviour *can act* when it is executable, serves an
+  open sub-goal, and *advances* (add(B) ⊄ S or del(B) ∩ S ≠ ∅: `Go to Kettle` next to
+  the kettle does not) or, if high-level, can act itself; a high-level behaviour can act
+  when its sub-goals all hold or some behaviour of its sub-network can. A selection
+  that cannot act is treated as not executable this tick: the selection
   passes to the most activated executable behaviour of the same network that can (its
   commitment bonus included; ties to the earlier), or nobody. At the top level this hands
   the tick to `Move to Unexplored` while the objects a sub-network needs are not found.
@@ -284,12 +287,52 @@ class Hierarchy:
         if sub.achieved(state):
             return True
         behaviours, _goals = self.members(path, state)
-        return any(
-            b.is_executable(state)
-            and advances(b, state)
-            and (b.name not in sub.children or self.can_act((*path, b.name), state))
-            for b in behaviours
-        )
+        stuck = self._stuck(path, behaviours, state)
+        return any(b.is_executable(state) and b.name not in stuck for b in behaviours)
+
+    def open_goals(self, path: Path, state: WorldState) -> set[str]:
+        """The sub-goals at `path` whose condition is false and relaxed-reachable
+        (module docstring)."""
+        sub = self.network_at(path)
+        reached = set(state.keys)
+        flat = [
+            b
+            for x in sub.behaviours
+            for b in (
+                _flattened(x, sub.children[x.name], (x.name,)) if x.name in sub.children else [x]
+            )
+        ]
+        grew = True
+        while grew:
+            grew = False
+            for b in flat:
+                if b.pre_keys <= reached and not b.add_keys <= reached:
+                    reached |= b.add_keys
+                    grew = True
+        return {
+            g.name
+            for g in sub.goals
+            if normalise(g.condition) not in state.keys and normalise(g.condition) in reached
+        }
+
+    def _stuck(self, path: Path, behaviours: Sequence[Behaviour], state: WorldState) -> set[str]:
+        """The executable behaviours of the sub-network at `path` that cannot act: serving
+        no open sub-goal, not advancing, or high-level and unable to act."""
+        sub = self.network_at(path)
+        open_goals = self.open_goals(path, state)
+        serves = self._managers[path].serves()
+        out = set()
+        for b in behaviours:
+            if not b.is_executable(state):
+                continue
+            if not serves.get(b.name, frozenset()) & open_goals:
+                out.add(b.name)
+            elif b.name in sub.children:
+                if not self.can_act((*path, b.name), state):
+                    out.add(b.name)
+            elif not advances(b, state):
+                out.add(b.name)
+        return out
 
     def blocked(self, parent: Path, names: Iterable[str], state: WorldState) -> set[str]:
         """The high-level behaviours among `names` (of the network at `parent`, () for the
@@ -321,14 +364,7 @@ class Hierarchy:
         decision = network.decide(state, committed=committed)
         level.activation = dict(network.activation)
         level.energies = dict(decision.energies)
-        blocked = self.blocked(path, (n for n in decision.executable if n in names), state)
-        blocked |= {
-            b.name
-            for b in behaviours
-            if b.name in decision.executable
-            and b.name not in sub.children
-            and not advances(b, state)
-        }
+        blocked = self._stuck(path, behaviours, state)
         selected = fallback(decision, blocked, [b.name for b in behaviours])
         level.selected = selected
         record = LevelRecord(
