@@ -65,17 +65,8 @@ def validate(ref: str, overrides: Iterable[str] = ()) -> Report:
     except FileNotFoundError as error:
         report.errors.append(str(error))
         return report
-    behaviours = [
-        _Behaviour(
-            b.name,
-            f"behaviours.{i}",
-            tuple(b.preconditions),
-            tuple(b.add),
-            b.action,
-        )
-        for i, b in enumerate(spec.behaviours)
-    ]
     goals = [g.condition or g.name for g in spec.goals]
+    behaviours = _entries(spec.behaviours, "behaviours", goals)
     possible = set(spec.state)
     objects: list[str] = []
     if spec.world is not None:
@@ -94,22 +85,37 @@ def validate(ref: str, overrides: Iterable[str] = ()) -> Report:
                 continue
             goals += [g.condition or g.name for g in tag.goals]
             possible.update(tag.propositions)
-            behaviours += [
-                _Behaviour(
-                    b.name,
-                    f"{where}.behaviours.{j}",
-                    tuple(b.preconditions),
-                    tuple(b.add),
-                    b.action.model_dump(exclude_none=True) if b.action is not None else None,
-                )
-                for j, b in enumerate(tag.behaviours)
-            ]
+            behaviours += _entries(tag.behaviours, f"{where}.behaviours", goals)
     if spec.links is None:
         report.warnings += _serving_no_goal(behaviours, goals)
         report.warnings += _never_true(behaviours, possible)
     if spec.world is not None:
         report.warnings += _missing_targets(behaviours, objects)
     return report
+
+
+def _entries(entries: Iterable[Any], where: str, goals: list[str]) -> list[_Behaviour]:
+    """Scenario or tag behaviour entries, those of their sub-networks too (each at its JSON
+    path); sub-goals' conditions join `goals`, and a high-level behaviour with an empty add
+    list adds its sub-goals' conditions (`app.agent.hierarchy`)."""
+    out: list[_Behaviour] = []
+    stack = [(entry, f"{where}.{i}") for i, entry in enumerate(entries)]
+    while stack:
+        b, path = stack.pop(0)
+        add = tuple(b.add)
+        action = b.action
+        if action is not None and not isinstance(action, dict):
+            action = action.model_dump(exclude_none=True)
+        if b.network is not None:
+            conditions = [g.condition or g.name for g in b.network.goals]
+            goals += conditions
+            add = add or tuple(conditions)
+            stack += [
+                (child, f"{path}.network.behaviours.{j}")
+                for j, child in enumerate(b.network.behaviours)
+            ]
+        out.append(_Behaviour(b.name, path, tuple(b.preconditions), add, action))
+    return out
 
 
 def _unused_markers(world: WorldSpec) -> list[str]:

@@ -16,7 +16,12 @@ Every event has an integer ``id`` and JSON ``data``. The events, by ``event`` na
     contributions: [{type, source, amount}, …], faults: [{type, behaviour | object}, …]}``
     after every tick; ``contributions`` are the largest energy contributions to the
     selected behaviour, as the agent reports them (why it has its energy); ``faults`` the
-    faults injected in that tick (scenario key ``faults``).
+    faults injected in that tick (scenario key ``faults``). When ``selected`` is a
+    high-level behaviour (`app.agent.hierarchy`) the event also has ``subnetworks``
+    (``[{behaviour, path, goals, selected, energies, executable, committed, blocked,
+    threshold, iterations}, …]``, top down: each sub-network's decision), ``executed``
+    (the low-level behaviour whose action ran) and ``succeeded`` (high-level behaviours
+    that succeeded, paths joined by " / ").
 ``goal``
     ``{change, goal: {id, name, motivation, status, source, reason, version}}`` when a
     goal is ``discovered``, ``approved``, ``changed`` (its motivation), ``completed``,
