@@ -366,3 +366,30 @@ def test_json_schema_when_printed_then_behaviours_describe_network() -> None:
     assert "sub-network" in defs["BehaviourSpec"]["properties"]["network"]["description"]
     assert "TagNetwork" in json.dumps(defs["TagBehaviour"]["properties"]["network"])
     assert defs["NetworkSpec"]["required"] == ["goals", "behaviours"]
+
+
+def test_validate_when_a_nested_behaviour_targets_no_object_then_warned_at_its_path(
+    tmp_path: Any,
+) -> None:
+    from app.validation import validate
+
+    data = tea_spec().model_dump(mode="json")
+    data["behaviours"][1]["network"]["behaviours"][2]["action"]["target"] = "Mug"
+    report = validate(write(tmp_path, data))
+    assert report.ok
+    assert (
+        "behaviours.1.network.behaviours.2.action: target 'Mug' is no object of this world"
+        in report.warnings
+    )
+    assert not any("serves no goal" in w for w in report.warnings)
+
+
+def test_tick_event_when_a_sub_network_ran_then_it_carries_the_levels() -> None:
+    from app.web.convert import tick_event_data
+
+    ticks = run(Agent(tea_spec(), seed=0), 2)
+    plain, nested = (tick_event_data(t.as_dict()) for t in ticks)
+    assert "subnetworks" not in plain
+    assert nested["executed"] == "Go to Teabag" and nested["succeeded"] == []
+    assert nested["subnetworks"][0]["path"] == ["Make Tea"]
+    assert nested["subnetworks"][0]["selected"] == "Go to Teabag"
