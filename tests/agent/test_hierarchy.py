@@ -9,6 +9,8 @@ import json
 from typing import Any
 
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from app.agent.agent import Agent
 from app.agent.hierarchy import advances, fallback
@@ -393,3 +395,38 @@ def test_tick_event_when_a_sub_network_ran_then_it_carries_the_levels() -> None:
     assert nested["executed"] == "Go to Teabag" and nested["succeeded"] == []
     assert nested["subnetworks"][0]["path"] == ["Make Tea"]
     assert nested["subnetworks"][0]["selected"] == "Go to Teabag"
+
+
+def _tree_stats(tree: Any) -> tuple[int, int]:
+    """(levels of sub-network under `tree`, behaviours in them)."""
+    if tree.network is None:
+        return 0, 0
+    depth, size = 0, len(tree.network.behaviours)
+    for child in tree.network.behaviours:
+        d, s = _tree_stats(child)
+        depth, size = max(depth, d), size + s
+    return depth + 1, size
+
+
+@given(
+    st.lists(
+        st.recursive(st.none(), lambda kids: st.lists(kids, min_size=1, max_size=4), max_leaves=30),
+        max_size=3,
+    )
+)
+def test_network_problem_when_random_trees_then_none_exactly_within_both_bounds(trees: Any) -> None:
+    from types import SimpleNamespace
+
+    from app.scenarios.subnetworks import MAX_NETWORK_BEHAVIOURS, network_problem
+
+    def build(shape: Any) -> Any:
+        if shape is None:
+            return SimpleNamespace(network=None)
+        return SimpleNamespace(network=SimpleNamespace(behaviours=[build(s) for s in shape]))
+
+    behaviours = [build(t) for t in trees]
+    within = all(
+        depth <= MAX_NETWORK_DEPTH and size <= MAX_NETWORK_BEHAVIOURS
+        for depth, size in map(_tree_stats, behaviours)
+    )
+    assert (network_problem(behaviours) is None) == within
