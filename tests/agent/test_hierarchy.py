@@ -430,3 +430,18 @@ def test_network_problem_when_random_trees_then_none_exactly_within_both_bounds(
         for depth, size in map(_tree_stats, behaviours)
     )
     assert (network_problem(behaviours) is None) == within
+
+
+def test_low_level_action_when_it_keeps_failing_then_the_top_level_goal_fails() -> None:
+    data = tea_spec().model_dump(mode="json")
+    data["faults"]["action_failure_by_behaviour"] = {"Go to Teabag": 1.0}
+    agent = Agent(ScenarioSpec.model_validate(data), seed=0)
+    ticks = run(agent, 5)
+    assert [t.executed for t in ticks[1:4]] == ["Go to Teabag"] * 3
+    assert not any(t.action_ok for t in ticks[1:4])
+    # ACTION_RETRIES (3) failures of the chain fail the goal the high-level behaviour serves
+    assert ticks[3].goal_changes[0]["goal"] == "Breakfast"
+    assert ticks[3].goal_changes[0]["reason"] == (
+        "Make Tea failed 3 times in a row: injected fault: the action failed"
+    )
+    assert ticks[4].selected is None  # the goal left the network with its behaviours
