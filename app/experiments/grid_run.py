@@ -37,13 +37,13 @@ from collections.abc import Hashable
 from typing import Any, Literal
 
 from app.agent.agent import Agent, TickResult, counts_for_objective
+from app.agent.hierarchy import flatten_entries
 from app.agent.ontology import Ontology
 from app.agent.planner_agent import PlannerAgent
 from app.agent.tags import WirelessTagManager, expiry_reason
 from app.engine.vocabulary import GoalStatus
 from app.experiments.oscillation import detect_oscillation, progress_flags
 from app.experiments.stuck import detect_stuck
-from app.scenarios.build import behaviour_from_spec
 from app.scenarios.schema import ScenarioSpec
 from app.sim.planner import optimal_plan
 
@@ -55,7 +55,7 @@ def optimal_ticks(spec: ScenarioSpec, seed: int) -> int | None:
     (the scenario's, then the tags' in object order, each entry taken as accepted)."""
     agent = Agent.from_scenario(spec, seed=seed)
     manager = WirelessTagManager(agent.world_spec.max_tag_bytes)
-    behaviours = [behaviour_from_spec(b) for b in spec.behaviours]
+    behaviours = flatten_entries(spec.behaviours)
     internal = list(spec.state)
     conditions = {g.name: g.condition or g.name for g in spec.goals}
     written = {e.object: e.tag for e in agent.script if e.action == "write_tag"}
@@ -70,7 +70,7 @@ def optimal_ticks(spec: ScenarioSpec, seed: int) -> int | None:
         internal += tag.propositions
         for g in tag.goals:
             conditions.setdefault(g.name, g.condition or g.name)
-        behaviours += [b.to_behaviour() for b in tag.behaviours]
+        behaviours += flatten_entries(tag.behaviours)
         if tag.ontology is not None:
             ontology.merge(tag.ontology, source=None)
     expand = None
@@ -132,11 +132,15 @@ TICK_KEYS = (
     "faults",
 )
 """The fields of `TickResult.as_dict` a run records per tick, in this order."""
+HIERARCHY_KEYS = ("subnetworks", "executed", "succeeded")
+"""Recorded too in ticks where a sub-network ran (`app.agent.hierarchy`)."""
 
 
 def _tick_record(r: TickResult) -> dict[str, Any]:
     data = r.as_dict()
-    return {key: data[key] for key in TICK_KEYS}
+    record = {key: data[key] for key in TICK_KEYS}
+    record.update((key, data[key]) for key in HIERARCHY_KEYS if key in data)
+    return record
 
 
 def run_grid(
