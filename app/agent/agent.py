@@ -183,6 +183,10 @@ class TickResult:
     """Goals taking part after this tick."""
     plan: tuple[str, ...] = ()
     """The look-ahead's (or the planner agent's) plan for the most wanted goal."""
+    record: dict[str, Any] | None = None
+    """With `Agent.record_decisions`: the decision record (`app.engine.record`, with its
+    iterations) and the network it was made on, ``{"decision", "network"}``; not part of
+    `as_dict`."""
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready data."""
@@ -311,6 +315,9 @@ class Agent:
         """Ids of every object the robot has ever seen (or held)."""
         self.plans: list[GoalPlan] = []
         self.anchor: Cell | None = None
+        self.record_decisions = False
+        """Make every tick's `TickResult.record` (the service stores them; off for
+        experiments, where it would only cost time)."""
 
     @classmethod
     def from_scenario(
@@ -425,6 +432,7 @@ class Agent:
             progressed=progressed,
             taking_part=tuple(n for n, g in self.manager.goals.items() if g.takes_part),
             plan=next((p.plan.steps for p in self.plans if p.plan is not None), ()),
+            record=decision_view(network, decision) if decision.record is not None else None,
         )
         for hook in self.hooks:
             try:
@@ -468,7 +476,7 @@ class Agent:
                     nexts.update(explorers)
                 walking = self.intention.behaviour if self.intention.moving else None
                 committed = [c for c in committed if c in nexts or c == walking]
-        return network.decide(state, committed=committed)
+        return network.decide(state, committed=committed, record=self.record_decisions)
 
     def knowledge(self) -> tuple[object, ...]:
         """What a plan depends on besides the state: the network, the objects seen and
@@ -1002,3 +1010,25 @@ class Agent:
             agent.progress.load_data(snapshot["progress"])
         agent.seen_objects = set(snapshot.get("seen_objects", ()))
         return agent
+
+
+def decision_view(network: BehaviourNetwork, decision: Decision) -> dict[str, Any]:
+    """A recorded decision as JSON data: the `DecisionRecord` with its iterations, the
+    committed behaviours, and the structure of the network it was made on (nodes without
+    energies, the decision state's links), so energies and links belong to one state."""
+    assert decision.record is not None
+    nodes: list[dict[str, Any]] = [
+        {"id": g.name, "kind": "goal", "motivation": g.motivation} for g in network.goals
+    ]
+    nodes += [{"id": b.name, "kind": "behaviour"} for b in network.behaviours]
+    taken = {n["id"] for n in nodes}
+    links = [link.as_dict() for link in decision.links]
+    for link in links:
+        if link["source"] not in taken:
+            taken.add(link["source"])
+            nodes.append({"id": link["source"], "kind": "proposition"})
+    return {
+        "decision": decision.record.as_dict(steps=True),
+        "committed": list(decision.committed),
+        "network": {"nodes": nodes, "links": links},
+    }

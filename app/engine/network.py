@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 from app.engine.links import Link, PropositionIndex, build_link_table, explicit_links
 from app.engine.model import Behaviour, Goal, WorldState
 from app.engine.options import Backend, MaesOptions, SelectionOptions
+from app.engine.record import DecisionRecord, SpreadTrace, decision_record
 from app.engine.selection import TIE_TOLERANCE, apply_reset, choose, commitment_bonus, select
 from app.engine.spreading import MAES_FAMILY, get_spreader, strategy_options
 from app.engine.view import Contributions, NetworkView, Parameters, Spreader, SpreadStep
@@ -106,6 +107,8 @@ class Decision:
     """Behaviours that competed with the commitment bonus (`options.commitment`)."""
     bonus: float = 0.0
     """The commitment bonus they had when the selection was made."""
+    record: DecisionRecord | None = None
+    """The full account (`app.engine.record`), when `decide` was asked for it."""
 
     def as_dict(self) -> dict[str, object]:
         return {
@@ -212,11 +215,15 @@ class BehaviourNetwork:
             self.activation = step.activation
         return {name: self.activation.get(name, 0.0) for name in self._node_names(view)}
 
-    def decide(self, state: WorldState, *, committed: Collection[str] = ()) -> Decision:
+    def decide(
+        self, state: WorldState, *, committed: Collection[str] = (), record: bool = False
+    ) -> Decision:
         """Spread until an executable behaviour reaches the threshold, then select it.
 
         `committed` names the behaviours that get the commitment bonus of
         `options.commitment` (see `app.engine.selection`); without the option it is ignored.
+        With `record` the decision carries its `DecisionRecord` (every behaviour's parts,
+        runner-up, margin, reason, the iterations); without it nothing extra is kept.
         """
         view = self.view(state)
         strength = self.selection.commitment
@@ -227,6 +234,8 @@ class BehaviourNetwork:
         selected: str | None = None
         packet_totals: dict[str, float] | None = None
         iterations = 0
+        start = self.activation
+        trace: list[SpreadTrace] | None = [] if record else None
         for iterations in range(1, self.params.max_iterations + 1):  # noqa: B007
             if iterations > 1:
                 threshold *= 1.0 - self.params.threshold_decay
@@ -235,9 +244,23 @@ class BehaviourNetwork:
             packet_totals = step.packet_totals
             history.append(step.contributions)
             bonus, selected = self._select(view, threshold, committed, strength)
+            if trace is not None:
+                trace.append(SpreadTrace(step.contributions, step.activation, threshold, selected))
             if selected is not None:
                 break
         energies = self._energies(view)
+        explained = None
+        if trace is not None:
+            explained = decision_record(
+                order=view.order,
+                energies=energies,
+                executable=view.executable,
+                committed=committed,
+                bonus=bonus,
+                start=start,
+                trace=trace,
+                selected=selected,
+            )
         contributions: tuple[Contribution, ...] = ()
         if selected is not None:
             totals: dict[tuple[LinkType, str], float] = defaultdict(float)
@@ -260,6 +283,7 @@ class BehaviourNetwork:
             packet_totals=packet_totals,
             committed=committed if bonus else (),
             bonus=bonus,
+            record=explained,
         )
 
     def _select(

@@ -85,6 +85,13 @@ class Run(Base):
     updated: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow, onupdate=utcnow)
     tick: Mapped[int] = mapped_column(Integer, default=0)
     snapshot: Mapped[dict[str, Any] | None] = mapped_column(JSON, nullable=True)
+    origin_run_id: Mapped[int | None] = mapped_column(Integer, nullable=True)
+    """The run this one was forked from (`POST /api/runs/fork`), else null."""
+    origin_tick: Mapped[int | None] = mapped_column(Integer, nullable=True)
+    """The tick of the origin run the fork re-decides first (its state before it)."""
+    overrides: Mapped[dict[str, Any] | None] = mapped_column(JSON, nullable=True)
+    """What a fork changed: ``{"params", "options", "motivations"}`` laid over the scenario
+    (params and options are applied again when the run is restored)."""
 
 
 class TagRead(Base):
@@ -163,6 +170,59 @@ class TickRow(Base):
     x: Mapped[int | None] = mapped_column(Integer, nullable=True)
     y: Mapped[int | None] = mapped_column(Integer, nullable=True)
     goal_changes: Mapped[list[dict[str, Any]]] = mapped_column(JSON, default=list)
+    record: Mapped[dict[str, Any] | None] = mapped_column(JSON, nullable=True)
+    """The tick's decision record in compact form (`app.web.decisions`): the numbers of
+    the decision and the world, and the ids of the `StructureRow`s it refers to."""
+    created: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow)
+
+
+class StructureRow(Base):
+    """A part of a tick record that rarely changes, written only when it does.
+
+    `kind` is ``network`` (nodes and links of the decision's network, without energies),
+    ``goals`` (the goals' views) or ``map`` (the memory map and the known objects); every
+    tick record names the rows in force at that tick.
+    """
+
+    __tablename__ = "structures"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    run_id: Mapped[int] = mapped_column(ForeignKey("runs.id", ondelete="CASCADE"), index=True)
+    tick: Mapped[int] = mapped_column(Integer)
+    """The first tick it was in force."""
+    kind: Mapped[str] = mapped_column(String(16))
+    data: Mapped[Any] = mapped_column(JSON)
+
+
+class SnapshotRow(Base):
+    """A past snapshot of the agent, kept for what-if and fork at a past tick.
+
+    `commands_through` is the id of the last `CommandLogRow` the snapshot includes, so the
+    commands after it replay onto it exactly, even for a snapshot taken between commands.
+    """
+
+    __tablename__ = "snapshots"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    run_id: Mapped[int] = mapped_column(ForeignKey("runs.id", ondelete="CASCADE"), index=True)
+    tick: Mapped[int] = mapped_column(Integer)
+    commands_through: Mapped[int] = mapped_column(Integer, default=0)
+    snapshot: Mapped[dict[str, Any]] = mapped_column(JSON)
+    created: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow)
+
+
+class CommandLogRow(Base):
+    """Every goal command of a run, kept (the `CommandRow` journal is emptied by each
+    snapshot): with `SnapshotRow` it rebuilds the agent at any past tick."""
+
+    __tablename__ = "command_log"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    run_id: Mapped[int] = mapped_column(ForeignKey("runs.id", ondelete="CASCADE"), index=True)
+    tick: Mapped[int] = mapped_column(Integer)
+    command: Mapped[str] = mapped_column(String(16))
+    goal: Mapped[str] = mapped_column(String(500))
+    motivation: Mapped[float | None] = mapped_column(Float, nullable=True)
     created: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow)
 
 

@@ -17,9 +17,12 @@ from sqlalchemy.orm import Session
 from app.engine.vocabulary import GoalStatus
 from app.store.models import (
     BehaviourRow,
+    CommandLogRow,
     CommandRow,
     GoalRow,
     Run,
+    SnapshotRow,
+    StructureRow,
     TagRead,
     TickRow,
     utcnow,
@@ -75,18 +78,32 @@ def create_run(
     seed: int,
     require_approval: bool | None,
     snapshot: dict[str, Any] | None,
+    tick: int = 0,
+    origin_run_id: int | None = None,
+    origin_tick: int | None = None,
+    overrides: dict[str, Any] | None = None,
 ) -> Run:
-    """A new run at tick 0."""
+    """A new run at `tick` (0, or the tick a fork starts after), its snapshot kept."""
     run = Run(
         scenario=scenario,
         seed=seed,
         require_approval=require_approval,
-        tick=0,
+        tick=tick,
         snapshot=snapshot,
+        origin_run_id=origin_run_id,
+        origin_tick=origin_tick,
+        overrides=overrides,
     )
     session.add(run)
     session.flush()
+    if snapshot is not None:
+        keep_snapshot(session, run_id=run.id, tick=tick, snapshot=snapshot)
     return run
+
+
+def get_run(session: Session, *, run_id: int) -> Run | None:
+    """The run with this id, or None."""
+    return session.get(Run, run_id)
 
 
 def save_snapshot(session: Session, *, run_id: int, tick: int, snapshot: dict[str, Any]) -> None:
@@ -99,6 +116,54 @@ def save_snapshot(session: Session, *, run_id: int, tick: int, snapshot: dict[st
         .execution_options(synchronize_session=False)
     )
     session.execute(delete(CommandRow).where(CommandRow.run_id == run_id))
+    keep_snapshot(session, run_id=run_id, tick=tick, snapshot=snapshot)
+
+
+def keep_snapshot(session: Session, *, run_id: int, tick: int, snapshot: dict[str, Any]) -> None:
+    """Keep a copy of the snapshot of `tick` with the command log it includes."""
+    through = session.scalar(
+        select(func.max(CommandLogRow.id)).where(CommandLogRow.run_id == run_id)
+    )
+    session.execute(
+        insert(SnapshotRow).values(
+            run_id=run_id,
+            tick=tick,
+            commands_through=through or 0,
+            snapshot=snapshot,
+            created=utcnow(),
+        )
+    )
+
+
+def snapshot_before(session: Session, *, run_id: int, tick: int) -> SnapshotRow | None:
+    """The newest kept snapshot of the run taken at or before `tick`."""
+    query = (
+        select(SnapshotRow)
+        .where(SnapshotRow.run_id == run_id, SnapshotRow.tick <= tick)
+        .order_by(SnapshotRow.tick.desc(), SnapshotRow.id.desc())
+        .limit(1)
+    )
+    return session.scalars(query).first()
+
+
+def prune_snapshots(session: Session, *, run_id: int, before: int) -> None:
+    """Delete the kept snapshots no longer needed to rebuild ticks from `before` on
+    (every one older than the newest taken at or before it)."""
+    base = snapshot_before(session, run_id=run_id, tick=before)
+    if base is not None:
+        session.execute(
+            delete(SnapshotRow).where(SnapshotRow.run_id == run_id, SnapshotRow.id < base.id)
+        )
+
+
+def command_log(session: Session, *, run_id: int, after_id: int) -> list[CommandLogRow]:
+    """The run's logged commands with an id above `after_id`, in the order applied."""
+    query = (
+        select(CommandLogRow)
+        .where(CommandLogRow.run_id == run_id, CommandLogRow.id > after_id)
+        .order_by(CommandLogRow.id)
+    )
+    return list(session.scalars(query))
 
 
 # --- the command journal ------------------------------------------------------------
@@ -113,17 +178,18 @@ def add_command(
     goal: str,
     motivation: float | None,
 ) -> None:
-    """Journal a goal command applied after `tick` (until the next snapshot)."""
-    session.execute(
-        insert(CommandRow).values(
-            run_id=run_id,
-            tick=tick,
-            command=command,
-            goal=goal,
-            motivation=motivation,
-            created=utcnow(),
-        )
-    )
+    """Journal a goal command applied after `tick` (until the next snapshot), and log
+    it for good (`command_log`)."""
+    values = {
+        "run_id": run_id,
+        "tick": tick,
+        "command": command,
+        "goal": goal,
+        "motivation": motivation,
+        "created": utcnow(),
+    }
+    session.execute(insert(CommandRow).values(**values))
+    session.execute(insert(CommandLogRow).values(**values))
 
 
 def journal(session: Session, *, run_id: int) -> list[CommandRow]:
@@ -149,20 +215,89 @@ def add_tick(
     energies: dict[str, float],
     position: Sequence[int] | None,
     goal_changes: list[dict[str, Any]],
+    record: dict[str, Any] | None = None,
 ) -> None:
     """Append one tick to the run's history (a Core insert: it runs every tick)."""
     session.execute(
         insert(TickRow).values(
-            run_id=run_id,
-            tick=tick,
-            selected=selected,
-            energies=energies,
-            x=None if position is None else int(position[0]),
-            y=None if position is None else int(position[1]),
-            goal_changes=goal_changes,
-            created=utcnow(),
+            tick_values(
+                run_id=run_id,
+                tick=tick,
+                selected=selected,
+                energies=energies,
+                position=position,
+                goal_changes=goal_changes,
+                record=record,
+            )
         )
     )
+
+
+def tick_values(
+    *,
+    run_id: int,
+    tick: int,
+    selected: str | None,
+    energies: dict[str, float],
+    position: Sequence[int] | None,
+    goal_changes: list[dict[str, Any]],
+    record: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """The column values of one tick row (`add_tick`, `add_ticks`)."""
+    return {
+        "run_id": run_id,
+        "tick": tick,
+        "selected": selected,
+        "energies": energies,
+        "x": None if position is None else int(position[0]),
+        "y": None if position is None else int(position[1]),
+        "goal_changes": goal_changes,
+        "record": record,
+        "created": utcnow(),
+    }
+
+
+def add_ticks(session: Session, rows: Sequence[dict[str, Any]]) -> None:
+    """Append several ticks (`tick_values` each) in one executemany."""
+    if rows:
+        session.execute(insert(TickRow), list(rows))
+
+
+def get_tick(session: Session, *, run_id: int, tick: int) -> TickRow | None:
+    """The stored tick of the run, or None."""
+    query = select(TickRow).where(TickRow.run_id == run_id, TickRow.tick == tick)
+    return session.scalars(query).first()
+
+
+def tick_range(session: Session, *, run_id: int) -> tuple[int | None, int | None]:
+    """The oldest and newest stored tick of the run (None, None when it has none)."""
+    row = session.execute(
+        select(func.min(TickRow.tick), func.max(TickRow.tick)).where(TickRow.run_id == run_id)
+    ).one()
+    return row[0], row[1]
+
+
+# --- structures ---------------------------------------------------------------------
+
+
+def add_structure(session: Session, *, run_id: int, tick: int, kind: str, data: Any) -> int:
+    """Store a structure (network, goals, map) first in force at `tick`; returns its id."""
+    made = session.scalar(
+        insert(StructureRow)
+        .values(run_id=run_id, tick=tick, kind=kind, data=data)
+        .returning(StructureRow.id)
+    )
+    assert made is not None
+    return int(made)
+
+
+def structures(session: Session, ids: Iterable[int]) -> dict[int, StructureRow]:
+    """The structures with these ids, by id."""
+    wanted = sorted(set(ids))
+    if not wanted:
+        return {}
+    rows = session.scalars(select(StructureRow).where(StructureRow.id.in_(wanted)))
+    return {row.id: row for row in rows}
 
 
 def prune_ticks(session: Session, *, run_id: int, keep: int) -> int:

@@ -46,6 +46,7 @@ from app.settings import Settings
 from app.store import repository
 from app.store.models import CommandRow, GoalRow, TickRow
 from app.web.convert import behaviour_records, goal_records, jsonable
+from app.web.decisions import STRUCTURE_KINDS, DecisionCapture, compact
 
 if TYPE_CHECKING:
     from app.web.runner import AgentFactory, AgentLike
@@ -82,6 +83,8 @@ class TickRecord:
     snapshot: dict[str, Any] | None = None
     network: dict[str, Any] | None = None
     """The network view, when its structure changed (published, not stored)."""
+    decision: DecisionCapture | None = None
+    """The tick's decision record (`app.web.decisions`), stored with the tick."""
 
     @property
     def tick(self) -> int:
@@ -141,6 +144,24 @@ class _Job:
             self.future.set_result(result)
 
 
+def recording(agent: AgentLike) -> AgentLike:
+    """`agent`, set to make a decision record every tick when it can (`app.agent`)."""
+    if hasattr(agent, "record_decisions"):
+        setattr(agent, "record_decisions", True)  # noqa: B010 (not in the AgentLike protocol)
+    return agent
+
+
+def with_overrides(spec: ScenarioSpec, overrides: dict[str, Any] | None) -> ScenarioSpec:
+    """`spec` with a fork's ``params`` and ``options`` laid over its own, key by key
+    (validated as a scenario's: `ValidationError` names what is wrong)."""
+    if not overrides:
+        return spec
+    params = {**spec.params.model_dump(), **(overrides.get("params") or {})}
+    options = {**spec.options.as_dict(), **(overrides.get("options") or {})}
+    document = spec.model_dump(mode="json", exclude_none=True)
+    return ScenarioSpec.model_validate({**document, "params": params, "options": options})
+
+
 class Recorder:
     """Writes runs, ticks, commands and snapshots; see the module docstring."""
 
@@ -162,6 +183,9 @@ class Recorder:
         """Transactions committed (a group counts once)."""
         self._pending: list[_Job] = []
         self._flush_handle: asyncio.Handle | None = None
+        self._structures: dict[tuple[int, str], tuple[Any, int]] = {}
+        """(run, kind) → the last structure written and its id (a cache: a miss only
+        writes the structure again)."""
 
     # --- the writer -------------------------------------------------------------------
 
@@ -226,6 +250,7 @@ class Recorder:
             with self.sessions.begin() as session:
                 results = [job.write(session) for job in group if job.write is not None]
         except Exception as error:
+            self._structures.clear()  # ids written in the failed transaction are gone
             if len(group) == 1:
                 logger.exception("a write failed")
                 group[0].resolve(error=error)
@@ -246,7 +271,9 @@ class Recorder:
     def new_run(self, scenario: str, seed: int) -> Adopted:
         """Start a new run of `scenario` with `seed` (the old run stays in the store)."""
         spec = load_scenario(scenario)
-        agent = self.agents.create(spec, seed=seed, require_approval=self.settings.require_approval)
+        agent = recording(
+            self.agents.create(spec, seed=seed, require_approval=self.settings.require_approval)
+        )
         with self.sessions.begin() as session:
             run = repository.create_run(
                 session,
@@ -257,6 +284,43 @@ class Recorder:
             )
             adopted = self._mirror(session, Adopted(run.id, scenario, seed, spec, agent, 0))
         logger.info("started run %d (%s, seed %d)", adopted.run_id, scenario, seed)
+        return adopted
+
+    def fork_run(
+        self,
+        *,
+        scenario: str,
+        seed: int,
+        require_approval: bool | None,
+        spec: ScenarioSpec,
+        agent: AgentLike,
+        tick: int,
+        origin_run_id: int,
+        origin_tick: int,
+        overrides: dict[str, Any],
+    ) -> Adopted:
+        """Start a run from `agent` (a changed copy of a past state, `app.web.whatif`)
+        after `tick`, its origin and change recorded (the old run stays in the store)."""
+        with self.sessions.begin() as session:
+            run = repository.create_run(
+                session,
+                scenario=scenario,
+                seed=seed,
+                require_approval=require_approval,
+                snapshot=agent.snapshot(),
+                tick=tick,
+                origin_run_id=origin_run_id,
+                origin_tick=origin_tick,
+                overrides=overrides,
+            )
+            adopted = self._mirror(session, Adopted(run.id, scenario, seed, spec, agent, tick))
+        logger.info(
+            "forked run %d from run %d at tick %d (%s)",
+            run.id,
+            origin_run_id,
+            origin_tick,
+            overrides,
+        )
         return adopted
 
     def _wants_new_run(self, run_scenario: str, run_seed: int) -> bool:
@@ -270,18 +334,20 @@ class Recorder:
             run = repository.latest_run(session)
             if run is None or run.snapshot is None or self._wants_new_run(run.scenario, run.seed):
                 return None
-            run_id, scenario, seed, tick, snapshot = (
+            run_id, scenario, seed, tick, snapshot, overrides = (
                 run.id,
                 run.scenario,
                 run.seed,
                 run.tick,
                 run.snapshot,
+                run.overrides,
             )
             commands = repository.journal(session, run_id=run_id)
             ticks = repository.ticks_after(session, run_id=run_id, after=tick, limit=10**9)
         try:
             spec = load_scenario(scenario)
-            agent = self.agents.restore(spec, snapshot)
+            spec = with_overrides(spec, overrides)
+            agent = recording(self.agents.restore(spec, snapshot))
         except Exception as error:
             logger.exception("cannot continue run %d; starting a new one", run_id)
             self.on_error(f"restoring run {run_id}: {error}")
@@ -377,6 +443,7 @@ class Recorder:
             energies=result.get("energies", {}),
             position=result.get("position"),
             goal_changes=result.get("goal_changes", []),
+            record=self._decision_record(session, run_id, tick, record.decision),
         )
         repository.add_tags(session, run_id=run_id, tick=tick, tags=record.tags)
         if record.goals is not None:
@@ -386,8 +453,31 @@ class Recorder:
         if record.snapshot is not None:
             repository.save_snapshot(session, run_id=run_id, tick=tick, snapshot=record.snapshot)
             # the history after the snapshot is what a restart replays: never prune it
-            repository.prune_ticks(session, run_id=run_id, keep=self.settings.history.ticks_kept)
+            keep = self.settings.history.ticks_kept
+            if repository.prune_ticks(session, run_id=run_id, keep=keep):
+                oldest, _newest = repository.tick_range(session, run_id=run_id)
+                if oldest is not None:
+                    repository.prune_snapshots(session, run_id=run_id, before=oldest - 1)
         return written
+
+    def _decision_record(
+        self, session: Session, run_id: int, tick: int, decision: DecisionCapture | None
+    ) -> dict[str, Any] | None:
+        """The tick's compact record, writing each structure that changed (`decisions`)."""
+        if decision is None:
+            return None
+        refs: dict[str, int] = {}
+        for kind in STRUCTURE_KINDS:
+            data = decision.structure(kind)
+            last = self._structures.get((run_id, kind))
+            if last is not None and last[0] == data:
+                refs[kind] = last[1]
+                continue
+            refs[kind] = repository.add_structure(
+                session, run_id=run_id, tick=tick, kind=kind, data=data
+            )
+            self._structures[(run_id, kind)] = (data, refs[kind])
+        return compact(decision, refs)
 
     def record_command(self, session: Session, record: CommandRecord) -> None:
         """Journal a goal command and write its goal's new state."""

@@ -43,6 +43,7 @@ from app.web.convert import (
     tag_records,
     tick_event_data,
 )
+from app.web.decisions import capture as capture_decision
 from app.web.publisher import Publisher
 from app.web.recorder import Adopted, Recorder, TickRecord, TickWritten
 
@@ -360,7 +361,8 @@ class Runner:
         GIL hand-overs held the lock longer and halved the tick rate with 30 PATCHing
         clients."""
         agent = self.agent
-        result = jsonable(agent.tick().as_dict())
+        outcome = agent.tick()
+        result = jsonable(outcome.as_dict())
         self.agent_tick = int(result["tick"])
         learned = result.get("learned") or {}
         goals_changed = bool(result.get("goal_changes") or learned.get("goals"))
@@ -380,6 +382,7 @@ class Runner:
             ),
             snapshot=snapshot,
             network=jsonable(agent.network()) if result.get("network_changed") else None,
+            decision=capture_decision(agent, outcome),
         )
 
     def _tick_written(self, written: TickWritten) -> None:

@@ -49,6 +49,9 @@ def test_migrations_when_applied_to_empty_file_then_every_table_exists(tmp_path:
         "ticks",
         "access_tokens",
         "commands",
+        "structures",
+        "snapshots",
+        "command_log",
     }
 
 

@@ -1,0 +1,163 @@
+"""Decision records as the service takes, stores and shows them (`GET /api/ticks/{tick}`).
+
+Every tick of the service's agent carries its decision record (`app.engine.record`, via
+`Agent.record_decisions`). `capture` takes it under the runner's lock together with the
+world and the goals of the tick. The store keeps it compactly:
+
+- per tick (``ticks.record``, one JSON column of the row the tick writes anyway): the
+  numbers of the decision (selected, runner-up, margin, reason, threshold, iterations,
+  committed, bonus, executable behaviours, every behaviour's non-zero parts by index),
+  the robot's position, path and held object, and the ids of the structures in force;
+  the energies are the row's own ``energies``;
+- structures (``structures``), written only when they change: ``network`` (nodes
+  without energies and the links of the decision's state), ``goals`` (the goals' views)
+  and ``map`` (the memory map and the known objects).
+
+`expand` puts a stored tick back into the API's shape: ``{"tick", "selected",
+"runner_up", "margin", "reason", "threshold", "iterations", "behaviours": [{"name",
+"energy", "executable", "bonus", "parts"}], "network": {"nodes", "links"}, "world",
+"goals"}``, network nodes with the tick's energies (goal nodes: the motivation the
+network saw).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from typing import Any
+
+from app.engine.record import PART_NAMES
+
+STRUCTURE_KINDS = ("network", "goals", "map")
+RECORD_VERSION = 1
+
+
+@dataclasses.dataclass(frozen=True)
+class DecisionCapture:
+    """One tick's decision record with its world and goals, as taken from the agent."""
+
+    decision: dict[str, Any]
+    """`DecisionRecord.as_dict(steps=True)`."""
+    committed: list[str]
+    network: dict[str, Any]
+    goals: list[dict[str, Any]]
+    world: dict[str, Any]
+    """`Agent.world()` after the tick."""
+
+    def structure(self, kind: str) -> Any:
+        if kind == "network":
+            return self.network
+        if kind == "goals":
+            return self.goals
+        return {k: v for k, v in self.world.items() if k in MAP_KEYS}
+
+
+MAP_KEYS = frozenset({"width", "height", "memory", "objects"})
+"""The keys of the world view kept as the ``map`` structure (the rest is per tick)."""
+
+
+def capture(agent: Any, outcome: Any) -> DecisionCapture | None:
+    """The decision record of the tick `agent` just made (`outcome` = its `TickResult`),
+    with the world and the goals after it; None when the tick carries none."""
+    record = getattr(outcome, "record", None)
+    if not record:
+        return None
+    from app.web.convert import jsonable
+
+    return DecisionCapture(
+        decision=record["decision"],
+        committed=list(record.get("committed", [])),
+        network=record["network"],
+        goals=jsonable(agent.goals()),
+        world=jsonable(agent.world()),
+    )
+
+
+def compact(capture: DecisionCapture, refs: Mapping[str, int]) -> dict[str, Any]:
+    """The per-tick part of a record (module docstring); `refs`: structure kind → id."""
+    decision = capture.decision
+    behaviours = decision["behaviours"]
+    index = {b["name"]: i for i, b in enumerate(behaviours)}
+    bonus = next((b["bonus"] for b in behaviours if b["bonus"]), 0.0)
+    return {
+        "v": RECORD_VERSION,
+        "names": [b["name"] for b in behaviours],
+        "selected": decision["selected"],
+        "runner_up": decision["runner_up"],
+        "margin": decision["margin"],
+        "reason": decision["reason"],
+        "threshold": decision["threshold"],
+        "iterations": decision["iterations"],
+        "executable": [i for i, b in enumerate(behaviours) if b["executable"]],
+        "bonus": bonus,
+        "bonused": [i for i, b in enumerate(behaviours) if b["bonus"]],
+        "committed": [index[n] for n in capture.committed if n in index],
+        "parts": [
+            [[k, value] for k, value in enumerate(b["parts"].values()) if value] for b in behaviours
+        ],
+        "world": {k: v for k, v in capture.world.items() if k not in MAP_KEYS},
+        "refs": dict(refs),
+    }
+
+
+def expand(
+    tick: int,
+    energies: Mapping[str, float],
+    record: Mapping[str, Any],
+    structures: Mapping[str, Any],
+) -> dict[str, Any]:
+    """A stored tick in the API's shape (module docstring); `structures`: kind → data."""
+    names: list[str] = record["names"]
+    executable = set(record["executable"])
+    bonused = set(record["bonused"])
+    behaviours = []
+    for i, name in enumerate(names):
+        parts = dict.fromkeys(PART_NAMES, 0.0)
+        for k, value in record["parts"][i]:
+            parts[PART_NAMES[k]] = value
+        behaviours.append(
+            {
+                "name": name,
+                "energy": float(energies.get(name, 0.0)),
+                "executable": i in executable,
+                "bonus": record["bonus"] if i in bonused else 0.0,
+                "parts": parts,
+            }
+        )
+    goals: list[dict[str, Any]] = structures.get("goals") or []
+    return {
+        "tick": tick,
+        "selected": record["selected"],
+        "runner_up": record["runner_up"],
+        "margin": record["margin"],
+        "reason": record["reason"],
+        "threshold": record["threshold"],
+        "iterations": record["iterations"],
+        "committed": [names[i] for i in record["committed"]],
+        "behaviours": behaviours,
+        "network": network_view(structures.get("network"), energies),
+        "world": {**(structures.get("map") or {}), **record["world"]},
+        "goals": goals,
+    }
+
+
+def network_view(structure: Mapping[str, Any] | None, energies: Mapping[str, float]) -> Any:
+    """The stored network structure with the tick's energies on its behaviour nodes."""
+    if structure is None:
+        return {"nodes": [], "links": []}
+    nodes = []
+    for node in structure["nodes"]:
+        energy: float | None = None
+        if node["kind"] == "behaviour":
+            energy = float(energies.get(node["id"], 0.0))
+        elif node["kind"] == "goal":
+            energy = node.get("motivation")
+        nodes.append({**node, "energy": energy})
+    return {"nodes": nodes, "links": structure["links"]}
+
+
+def live_view(tick: int, capture: DecisionCapture) -> dict[str, Any]:
+    """A decision just made (what-if) in the API's shape, without going through the store."""
+    structures = {kind: capture.structure(kind) for kind in STRUCTURE_KINDS}
+    energies = {b["name"]: b["energy"] for b in capture.decision["behaviours"]}
+    return expand(tick, energies, compact(capture, {}), structures)
