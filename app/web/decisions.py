@@ -10,8 +10,9 @@ world and the goals of the tick. The store keeps it compactly:
   the robot's position, path and held object, and the ids of the structures in force;
   the energies are the row's own ``energies``;
 - structures (``structures``), written only when they change: ``network`` (nodes
-  without energies and the links of the decision's state), ``goals`` (the goals' views)
-  and ``map`` (the memory map and the known objects).
+  without energies and the links of the decision's state) and ``goals`` (the goals'
+  views). The world (memory map, objects) changes nearly every tick while the robot
+  explores, so it stays in the tick's record.
 
 `expand` puts a stored tick back into the API's shape: ``{"tick", "selected",
 "runner_up", "margin", "reason", "threshold", "iterations", "behaviours": [{"name",
@@ -28,7 +29,7 @@ from typing import Any
 
 from app.engine.record import PART_NAMES
 
-STRUCTURE_KINDS = ("network", "goals", "map")
+STRUCTURE_KINDS = ("network", "goals")
 RECORD_VERSION = 1
 
 
@@ -45,15 +46,7 @@ class DecisionCapture:
     """`Agent.world()` after the tick."""
 
     def structure(self, kind: str) -> Any:
-        if kind == "network":
-            return self.network
-        if kind == "goals":
-            return self.goals
-        return {k: v for k, v in self.world.items() if k in MAP_KEYS}
-
-
-MAP_KEYS = frozenset({"width", "height", "memory", "objects"})
-"""The keys of the world view kept as the ``map`` structure (the rest is per tick)."""
+        return self.network if kind == "network" else self.goals
 
 
 def capture(agent: Any, outcome: Any) -> DecisionCapture | None:
@@ -62,14 +55,17 @@ def capture(agent: Any, outcome: Any) -> DecisionCapture | None:
     record = getattr(outcome, "record", None)
     if not record:
         return None
+    from app.agent.agent import Agent
     from app.web.convert import jsonable
+
+    trusted = isinstance(agent, Agent)  # its goals and world are plain JSON data already
 
     return DecisionCapture(
         decision=record["decision"],
         committed=list(record.get("committed", [])),
         network=record["network"],
-        goals=jsonable(agent.goals()),
-        world=jsonable(agent.world()),
+        goals=agent.goals() if trusted else jsonable(agent.goals()),
+        world=agent.world() if trusted else jsonable(agent.world()),
     )
 
 
@@ -95,7 +91,7 @@ def compact(capture: DecisionCapture, refs: Mapping[str, int]) -> dict[str, Any]
         "parts": [
             [[k, value] for k, value in enumerate(b["parts"].values()) if value] for b in behaviours
         ],
-        "world": {k: v for k, v in capture.world.items() if k not in MAP_KEYS},
+        "world": capture.world,
         "refs": dict(refs),
     }
 
@@ -136,7 +132,7 @@ def expand(
         "committed": [names[i] for i in record["committed"]],
         "behaviours": behaviours,
         "network": network_view(structures.get("network"), energies),
-        "world": {**(structures.get("map") or {}), **record["world"]},
+        "world": record["world"],
         "goals": goals,
     }
 

@@ -124,6 +124,15 @@ CommandApplier = Callable[[Any, str, str, "float | None"], None]
 MAX_GROUP = 256
 """Most records committed in one transaction."""
 
+GROUP_TICKS = 8
+"""Ticks that may wait for one another to share a commit (when the loop runs ahead)."""
+GROUP_DELAY = 0.005
+"""Longest a tick waits for others before its group is written (seconds); anything
+else queued (a command, a snapshot, opening a run) is written at the next loop iteration
+and takes the waiting ticks with it. A tick is published only after its commit, so a
+kill -9 loses no published tick: unwritten ones are made again, identically, by the
+replay after the restart (module docstring)."""
+
 
 @dataclasses.dataclass(eq=False)
 class _Job:
@@ -183,16 +192,28 @@ class Recorder:
         """Transactions committed (a group counts once)."""
         self._pending: list[_Job] = []
         self._flush_handle: asyncio.Handle | None = None
+        self._rows: list[dict[str, Any]] | None = None
+        """The tick rows of the group being written (inserted together at its end)."""
+        self._ticks_waiting = 0
+        """Ticks queued since the last flush (their group waits at most `GROUP_DELAY`)."""
         self._structures: dict[tuple[int, str], tuple[Any, int]] = {}
         """(run, kind) → the last structure written and its id (a cache: a miss only
         writes the structure again)."""
 
     # --- the writer -------------------------------------------------------------------
 
-    def _submit(self, job: dict[str, Any]) -> asyncio.Future[Any]:
+    def _submit(self, job: dict[str, Any], *, tick: bool = False) -> asyncio.Future[Any]:
         loop = asyncio.get_running_loop()
         future: asyncio.Future[Any] = loop.create_future()
         self._pending.append(_Job(loop, future, **job))
+        if tick and self._ticks_waiting < GROUP_TICKS - 1:
+            self._ticks_waiting += 1
+            if self._flush_handle is None:  # a few more ticks may join this group
+                self._flush_handle = loop.call_later(GROUP_DELAY, self._flush)
+            return future
+        if self._flush_handle is not None and isinstance(self._flush_handle, asyncio.TimerHandle):
+            self._flush_handle.cancel()
+            self._flush_handle = None
         if self._flush_handle is None:
             self._flush_handle = loop.call_soon(self._flush)
         return future
@@ -207,7 +228,7 @@ class Recorder:
 
     def tick(self, record: TickRecord) -> asyncio.Future[TickWritten]:
         """Queue one tick's record (see `record_tick`)."""
-        return self.write(lambda session: self.record_tick(session, record))
+        return self._submit({"write": lambda session: self.record_tick(session, record)}, tick=True)
 
     def command(self, record: CommandRecord) -> asyncio.Future[None]:
         """Queue one goal command's journal entry (see `record_command`)."""
@@ -224,7 +245,10 @@ class Recorder:
     def _flush(self) -> None:
         """Write everything queued since the last flush, in order: consecutive records in
         one transaction, `run` work alone."""
+        if self._flush_handle is not None:
+            self._flush_handle.cancel()
         self._flush_handle = None
+        self._ticks_waiting = 0
         jobs, self._pending = self._pending, []
         group: list[_Job] = []
         for job in jobs:
@@ -248,7 +272,12 @@ class Recorder:
             return
         try:
             with self.sessions.begin() as session:
-                results = [job.write(session) for job in group if job.write is not None]
+                self._rows = []
+                try:
+                    results = [job.write(session) for job in group if job.write is not None]
+                    self._write_rows(session)
+                finally:
+                    self._rows = None
         except Exception as error:
             self._structures.clear()  # ids written in the failed transaction are gone
             if len(group) == 1:
@@ -435,8 +464,7 @@ class Recorder:
         """Write one tick; with a snapshot, empty the journal and prune the history."""
         result, run_id, tick = record.result, record.run_id, record.tick
         written = TickWritten(record)
-        repository.add_tick(
-            session,
+        row = repository.tick_values(
             run_id=run_id,
             tick=tick,
             selected=result.get("selected"),
@@ -445,12 +473,17 @@ class Recorder:
             goal_changes=result.get("goal_changes", []),
             record=self._decision_record(session, run_id, tick, record.decision),
         )
+        if self._rows is not None:
+            self._rows.append(row)  # written with the group's other ticks, one executemany
+        else:
+            repository.add_ticks(session, [row])
         repository.add_tags(session, run_id=run_id, tick=tick, tags=record.tags)
         if record.goals is not None:
             written.goals = repository.sync_goals(session, run_id=run_id, goals=record.goals)
         if record.behaviours is not None:
             repository.sync_behaviours(session, run_id=run_id, behaviours=record.behaviours)
         if record.snapshot is not None:
+            self._write_rows(session)
             repository.save_snapshot(session, run_id=run_id, tick=tick, snapshot=record.snapshot)
             # the history after the snapshot is what a restart replays: never prune it
             keep = self.settings.history.ticks_kept
@@ -459,6 +492,12 @@ class Recorder:
                 if oldest is not None:
                     repository.prune_snapshots(session, run_id=run_id, before=oldest - 1)
         return written
+
+    def _write_rows(self, session: Session) -> None:
+        """Insert the group's tick rows queued so far."""
+        if self._rows:
+            repository.add_ticks(session, self._rows)
+            self._rows = []
 
     def _decision_record(
         self, session: Session, run_id: int, tick: int, decision: DecisionCapture | None

@@ -51,7 +51,7 @@ logger = logging.getLogger(__name__)
 
 MAX_TICK_RATE = 1_000.0
 
-MAX_TICKS_WRITING = 2
+MAX_TICKS_WRITING = 8
 """Ticks the loop runs ahead of the store: while the recorder writes them, the next ticks
 are computed (their records are then committed together); events are published only
 for written ticks."""

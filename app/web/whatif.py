@@ -16,8 +16,9 @@ Every question is answered on a copy of the agent, never on the run:
 function of one goal's motivation m ∈ [0, 1], so it is found by search: a scan of
 `SCAN_POINTS` evenly spaced values (0, 0.05, …, 1), then bisection between the first
 winning value and the scanned value before it, to `TOLERANCE`; the answer is the
-smallest motivation found at which B wins, or "never" when it wins at no scanned value
-(a win narrower than the scan step can be missed: the answer says so).
+smallest motivation found at which B wins (``loses_at``: the largest value below it
+at which B was seen to lose, None when B wins at 0), or "never" when it wins at no
+scanned value (a win narrower than the scan step can be missed).
 
 **Fork** (`fork_run`): the changed copy's snapshot becomes a new run that starts after
 tick T − 1 (its first tick is T), with ``origin_run_id``, ``origin_tick`` and the change
@@ -207,6 +208,7 @@ def needed_motivation(
             "tick": state.tick,
             "answer": "never",
             "motivation": None,
+            "loses_at": None,
             "method": _method(),
             "evaluations": evaluations,
             "scan": seen,
@@ -227,6 +229,7 @@ def needed_motivation(
         "tick": state.tick,
         "answer": high,
         "motivation": high,
+        "loses_at": low,
         "method": _method(),
         "evaluations": evaluations,
         "scan": seen,

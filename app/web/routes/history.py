@@ -16,7 +16,7 @@ import io
 from collections.abc import Iterator
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Query
+from fastapi import APIRouter, HTTPException, Query
 from fastapi.responses import StreamingResponse
 
 from app.settings import SQLITE_INT_MAX, SQLITE_INT_MIN
@@ -101,10 +101,17 @@ def get_history_window(
     last: Annotated[
         int, Query(ge=1, description="the last this many ticks (capped at history.page_limit)")
     ] = DEFAULT_LIMIT,
+    run: Annotated[
+        int | None,
+        Query(ge=1, le=SQLITE_INT_MAX, description="another run's id (the compare view)"),
+    ] = None,
 ) -> dict[str, Any]:
-    """The last `last` ticks of the current run as columns, oldest first."""
+    """The last `last` ticks of the current run (or of run `run`) as columns, oldest first."""
     last = min(last, service.settings.history.page_limit)
-    return history_window(repository.last_ticks(session, run_id=runner.run_id, count=last))
+    run_id = runner.run_id if run is None else run
+    if repository.get_run(session, run_id=run_id) is None:
+        raise HTTPException(404, f"no run {run_id}")
+    return history_window(repository.last_ticks(session, run_id=run_id, count=last))
 
 
 def _cell(value: str | None) -> str:

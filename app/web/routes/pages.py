@@ -29,6 +29,7 @@ NAVIGATION: Final = (
     ("/network", "network", "Behaviour net"),
     ("/map", "map", "Map"),
     ("/charts", "charts", "Charts"),
+    ("/compare", "compare", "Compare"),
 )
 
 templates = Jinja2Templates(directory=TEMPLATES_DIR)
@@ -71,3 +72,9 @@ def map_page(request: Request) -> HTMLResponse:
 def charts_page(request: Request) -> HTMLResponse:
     """Energies and selected behaviour over time (figures 4-20, 5-3, 5-11)."""
     return _render(request, "charts", "Charts")
+
+
+@router.get("/compare", response_class=HTMLResponse, name="page_compare")
+def compare_page(request: Request) -> HTMLResponse:
+    """Two runs' energy charts side by side (a fork and its origin)."""
+    return _render(request, "compare", "Compare")
