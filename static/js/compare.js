@@ -18,7 +18,8 @@ function colour(i) {
 
 function runLabel(run) {
   const origin = run.origin_run_id ? `, fork of run ${run.origin_run_id} at tick ${run.origin_tick}` : "";
-  return `run ${run.id}: ${run.scenario}, seed ${run.seed}${origin}`;
+  const scenario = String(run.scenario).split("/").pop();
+  return `run ${run.id}: ${scenario}, seed ${run.seed}${origin}`;
 }
 
 async function show(side, run) {
