@@ -59,6 +59,7 @@ Options the agent reads from the scenario's `options` (the rest go to the engine
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 import random
@@ -68,6 +69,8 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from app.agent.breakpoints import MAX_NAME, SPEC_ADAPTER
+from app.agent.control import Control
 from app.agent.environment import EnvironmentManager
 from app.agent.lookahead import GoalPlan, Lookahead, add_bonus
 from app.agent.network_manager import (
@@ -112,6 +115,12 @@ def counts_for_objective(condition: str) -> bool:
     """Whether a goal with this condition is part of the default objective (world key
     `objective` unset): every goal that is not about exploring."""
     return condition.casefold() != "explored"
+
+
+def _behaviour_name(name: str) -> str:
+    if not isinstance(name, str) or not 0 < len(name) <= MAX_NAME:
+        raise ValueError(f"a behaviour name must be text of 1 to {MAX_NAME} characters")
+    return name
 
 
 def _undoes(x: Behaviour, done: Behaviour) -> bool:
@@ -183,6 +192,12 @@ class TickResult:
     """Goals taking part after this tick."""
     plan: tuple[str, ...] = ()
     """The look-ahead's (or the planner agent's) plan for the most wanted goal."""
+    control: dict[str, Any] = field(default_factory=dict)
+    """A person's control in this tick (`app.agent.control`): ``forced`` (the behaviour
+    forced, or null), ``forced_selected``, ``forbidden`` (names), and ``left``, the
+    forces and bans with the ticks left after this tick."""
+    breakpoints: tuple[dict[str, Any], ...] = ()
+    """The breakpoints this tick fired (`app.agent.breakpoints.Hit`)."""
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready data."""
@@ -211,6 +226,8 @@ class TickResult:
             "progressed": list(self.progressed),
             "taking_part": list(self.taking_part),
             "plan": list(self.plan),
+            "control": dict(self.control),
+            "breakpoints": [dict(b) for b in self.breakpoints],
         }
 
 
@@ -311,6 +328,8 @@ class Agent:
         """Ids of every object the robot has ever seen (or held)."""
         self.plans: list[GoalPlan] = []
         self.anchor: Cell | None = None
+        self.control = Control()
+        """Forced and forbidden behaviours and the breakpoints (`app.agent.control`)."""
 
     @classmethod
     def from_scenario(
@@ -375,6 +394,7 @@ class Agent:
         network.activation = {k: v for k, v in self.activation.items() if k in names}
         network.rng = self.rng
         refused = ""
+        forced, forbidden = self.control.forced_behaviour, sorted(self.control.forbidden)
         if choice is None:
             committed = self._committed(behaviours, state)
             decision = self._decide(network, behaviours, goals, state, committed)
@@ -426,6 +446,7 @@ class Agent:
             taking_part=tuple(n for n, g in self.manager.goals.items() if g.takes_part),
             plan=next((p.plan.steps for p in self.plans if p.plan is not None), ()),
         )
+        tick = self._controlled(tick, forced, forbidden)
         for hook in self.hooks:
             try:
                 hook(tick)
@@ -468,7 +489,70 @@ class Agent:
                     nexts.update(explorers)
                 walking = self.intention.behaviour if self.intention.moving else None
                 committed = [c for c in committed if c in nexts or c == walking]
-        return network.decide(state, committed=committed)
+        control = self.control
+        return network.decide(
+            state,
+            committed=committed,
+            forbidden=control.forbidden,
+            forced=control.forced_behaviour,
+        )
+
+    def _controlled(self, tick: TickResult, forced: str | None, forbidden: list[str]) -> TickResult:
+        """The tick with the person's control of it, after counting the control down and
+        checking the breakpoints (`app.agent.control`)."""
+        self.control.count_down()
+        hits = self.control.breakpoints.check(
+            {
+                "tick": tick.tick,
+                "selected": tick.selected,
+                "energies": tick.energies,
+                "goal_changes": tick.goal_changes,
+                "progressed": tick.progressed,
+                "taking_part": tick.taking_part,
+            },
+            default_window=self.window,
+        )
+        control = {
+            "forced": forced,
+            "forced_selected": forced is not None and tick.selected == forced,
+            "forbidden": forbidden,
+            "left": self.control.view(),
+        }
+        return dataclasses.replace(
+            tick, control=control, breakpoints=tuple(h.as_dict() for h in hits)
+        )
+
+    # --- a person's control (force, forbid, breakpoints) ---------------------------------
+
+    def force(self, behaviour: str, ticks: int) -> dict[str, Any]:
+        """Select `behaviour` whenever it is executable for the next `ticks` ticks
+        (ValueError: bad tick count or name). A behaviour not learned yet may be named:
+        the force holds from when it is learned, for the ticks left."""
+        self.control.force(_behaviour_name(behaviour), ticks)
+        return self.control_view()
+
+    def forbid(self, behaviour: str, ticks: int) -> dict[str, Any]:
+        """Never select `behaviour` in the next `ticks` ticks (known yet or not)."""
+        self.control.forbid(_behaviour_name(behaviour), ticks)
+        return self.control_view()
+
+    def release(self, behaviour: str) -> dict[str, Any]:
+        """End a force or ban of `behaviour` (KeyError when it has none)."""
+        self.control.release(behaviour)
+        return self.control_view()
+
+    def add_breakpoint(self, spec: Mapping[str, Any]) -> dict[str, Any]:
+        """Add a breakpoint (`app.agent.breakpoints`; pydantic ValidationError, or
+        ValueError when the run has too many); returns it with its id."""
+        return self.control.breakpoints.add(SPEC_ADAPTER.validate_python(spec)).as_dict()
+
+    def remove_breakpoint(self, breakpoint_id: int) -> dict[str, Any]:
+        """Remove a breakpoint (KeyError when there is none with this id)."""
+        return self.control.breakpoints.remove(breakpoint_id).as_dict()
+
+    def control_view(self) -> dict[str, Any]:
+        """Forced and forbidden behaviours with their ticks left, and the breakpoints."""
+        return {**self.control.view(), "breakpoints": self.control.breakpoints.listed()}
 
     def knowledge(self) -> tuple[object, ...]:
         """What a plan depends on besides the state: the network, the objects seen and
@@ -959,6 +1043,7 @@ class Agent:
             "retries": self.retries,
             "progress": self.progress.to_data(),
             "seen_objects": sorted(self.seen_objects),
+            "control": self.control.to_data(),
         }
         json.dumps(data)  # fail here, not in the caller, if something is not JSON
         return data
@@ -1001,4 +1086,6 @@ class Agent:
         if "progress" in snapshot:
             agent.progress.load_data(snapshot["progress"])
         agent.seen_objects = set(snapshot.get("seen_objects", ()))
+        if "control" in snapshot:
+            agent.control.load_data(snapshot["control"])
         return agent

@@ -212,15 +212,28 @@ class BehaviourNetwork:
             self.activation = step.activation
         return {name: self.activation.get(name, 0.0) for name in self._node_names(view)}
 
-    def decide(self, state: WorldState, *, committed: Collection[str] = ()) -> Decision:
+    def decide(
+        self,
+        state: WorldState,
+        *,
+        committed: Collection[str] = (),
+        forbidden: Collection[str] = (),
+        forced: str | None = None,
+    ) -> Decision:
         """Spread until an executable behaviour reaches the threshold, then select it.
 
         `committed` names the behaviours that get the commitment bonus of
         `options.commitment` (see `app.engine.selection`); without the option it is ignored.
+        A person's control (`app.agent.control`): `forbidden` behaviours are not executable
+        for the selection (they spread as before); a `forced` behaviour that is executable
+        (and not forbidden) is selected after the first iteration, whatever its energy.
         """
         view = self.view(state)
         strength = self.selection.commitment
-        committed = tuple(name for name in committed if name in view.executable)
+        banned = frozenset(forbidden)
+        committed = tuple(n for n in committed if n in view.executable and n not in banned)
+        if forced is not None and (forced not in view.executable or forced in banned):
+            forced = None
         bonus = 0.0
         threshold = self.params.theta
         history: list[Contributions] = []
@@ -234,7 +247,10 @@ class BehaviourNetwork:
             self.activation = step.activation
             packet_totals = step.packet_totals
             history.append(step.contributions)
-            bonus, selected = self._select(view, threshold, committed, strength)
+            if forced is not None:
+                bonus, selected = 0.0, forced
+                break
+            bonus, selected = self._select(view, threshold, committed, strength, banned)
             if selected is not None:
                 break
         energies = self._energies(view)
@@ -263,14 +279,19 @@ class BehaviourNetwork:
         )
 
     def _select(
-        self, view: NetworkView, threshold: float, committed: tuple[str, ...], strength: float
+        self,
+        view: NetworkView,
+        threshold: float,
+        committed: tuple[str, ...],
+        strength: float,
+        banned: frozenset[str] = frozenset(),
     ) -> tuple[float, str | None]:
         """The commitment bonus and the selected behaviour (`selection`), on arrays when
-        the view has them."""
+        the view has them; `banned` behaviours are never selected."""
         active = view.arrays
         if active is None:
             bonus = commitment_bonus(view, self.activation, committed, strength)
-            return bonus, select(view, self.activation, threshold, committed, bonus)
+            return bonus, select(view, self.activation, threshold, committed, bonus, banned=banned)
         from app.engine.arrays import candidates, largest_executable
 
         bonus = (
@@ -286,6 +307,8 @@ class BehaviourNetwork:
             bonus=bonus,
             tolerance=TIE_TOLERANCE,
         )
+        if banned:
+            found = [(name, energy) for name, energy in found if name not in banned]
         return bonus, choose(found, threshold)
 
     def _energies(self, view: NetworkView) -> dict[str, float]:

@@ -47,17 +47,20 @@ def select(
     threshold: float,
     committed: Collection[str] = (),
     bonus: float = 0.0,
+    *,
+    banned: Collection[str] = (),
 ) -> str | None:
     """The executable behaviour with the highest activation ≥ threshold, or None.
 
-    Committed behaviours compete with `bonus` added (see the module docstring).
+    Committed behaviours compete with `bonus` added (see the module docstring); `banned`
+    ones (forbidden by a person, `app.agent.control`) do not compete.
     """
     executable, get = view.executable, activation.get
     return choose(
         (
             (name, get(name, 0.0) + (bonus if bonus and name in committed else 0.0))
             for name in view.order
-            if name in executable
+            if name in executable and name not in banned
         ),
         threshold,
     )

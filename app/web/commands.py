@@ -15,6 +15,7 @@ import math
 from typing import Any
 
 from app.store.repository import GoalRecord
+from app.web.control import CONTROL_COMMANDS, apply_control_command
 from app.web.convert import goal_record_view, goal_records
 from app.web.recorder import CommandRecord
 from app.web.runner import MAX_TICK_RATE, Runner
@@ -105,8 +106,11 @@ async def reset(runner: Runner, scenario: str, seed: int) -> dict[str, Any]:
 
 
 def apply_goal_command(agent: Any, command: str, name: str, motivation: float | None) -> None:
-    """Apply one goal command to the agent (KeyError: unknown goal; ValueError: refused)."""
-    if command == "motivation":
+    """Apply one goal command to the agent (KeyError: unknown goal; ValueError: refused);
+    the journal's control commands go to `app.web.control.apply_control_command`."""
+    if command in CONTROL_COMMANDS:
+        apply_control_command(agent, command, name, motivation)
+    elif command == "motivation":
         if motivation is None:
             raise ValueError("a motivation command needs a motivation")
         agent.set_motivation(name, motivation)

@@ -168,7 +168,11 @@ class Runner:
             on_error=self.record_error,
         )
         self.publisher = Publisher(self, broadcaster)
-        self.hooks: list[TickHook] = [self.publisher.tick_written]
+        from app.web.control import Controller
+
+        self.control = Controller(self)
+        """Breakpoints, force and forbid (`app.web.control`)."""
+        self.hooks: list[TickHook] = [self.publisher.tick_written, self.control.tick_written]
         self.clock = clock
         self.lock = AgentLock()
         self.running = settings.start_running
@@ -362,6 +366,8 @@ class Runner:
         agent = self.agent
         result = jsonable(agent.tick().as_dict())
         self.agent_tick = int(result["tick"])
+        if result.get("breakpoints"):
+            self.running = False  # a breakpoint fired: no tick after this one (app.web.control)
         learned = result.get("learned") or {}
         goals_changed = bool(result.get("goal_changes") or learned.get("goals"))
         self._since_snapshot += 1

@@ -7,7 +7,7 @@
 // stream is closed for good (the server answered with an error, or restarted), a new
 // EventSource is opened after a growing delay; the server then starts with a snapshot.
 
-const EVENT_TYPES = ["snapshot", "tick", "goal", "network", "clients", "runner"];
+const EVENT_TYPES = ["snapshot", "tick", "goal", "network", "clients", "runner", "breakpoint", "control"];
 const MAX_RETRY_MS = 10000;
 
 const handlers = new Map();

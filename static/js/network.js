@@ -125,6 +125,9 @@ const style = [
     selector: 'node[kind = "proposition"]',
     style: { shape: "ellipse", width: 16, height: 16, "background-color": "#7f8c8d", color: "#3d4654" },
   },
+  // A person's control (control_panel.js): forced purple and dashed, forbidden grey and dotted.
+  { selector: 'node[kind = "behaviour"].forced', style: { "border-width": 5, "border-color": "#6a2dc2", "border-style": "dashed", "background-color": "#d9c8f5" } },
+  { selector: 'node[kind = "behaviour"].forbidden', style: { "border-width": 5, "border-color": "#4a4f57", "border-style": "dotted", "background-color": "#d5d8dc" } },
   { selector: "node.selected", style: { "border-width": 6, "border-color": "#d4a800", "border-style": "solid", "font-weight": "bold" } },
   { selector: "node.inspected", style: { "overlay-color": "#2f6fde", "overlay-opacity": 0.18, "overlay-padding": 6 } },
   { selector: "node.match", style: { "underlay-color": "#d4a800", "underlay-opacity": 0.6, "underlay-padding": 8 } },
@@ -176,10 +179,39 @@ cy.on("zoom", () => {
   });
 });
 
+// Forced and forbidden behaviours with their ticks left ("dbn:control" from control_panel.js).
+let controlled = new Map(); // name → {what: "forced" | "forbidden", ticks}
+
 function label(name, kind, energy) {
+  const badge = kind === "behaviour" ? controlled.get(name) : undefined;
+  if (badge) return `${name}\n${formatEnergy(energy)}\n[${badge.what}, ${badge.ticks} left]`;
   if (kind === "behaviour" || (kind === "goal" && typeof energy === "number")) return `${name}\n${formatEnergy(energy)}`;
   return name;
 }
+
+function markControl() {
+  cy.batch(() => {
+    cy.nodes('[kind = "behaviour"]').forEach((n) => {
+      const badge = controlled.get(n.data("name"));
+      n.toggleClass("forced", badge?.what === "forced");
+      n.toggleClass("forbidden", badge?.what === "forbidden");
+      const text = label(n.data("name"), "behaviour", n.data("energy"));
+      if (n.data("label") !== text) n.data("label", text);
+    });
+  });
+  for (const [id, row] of rows) {
+    const text = stateText(cy.getElementById(id));
+    if (row.state.textContent !== text) row.state.textContent = text;
+  }
+}
+
+window.addEventListener("dbn:control", (event) => {
+  const next = new Map();
+  for (const f of event.detail.forbidden || []) next.set(f.behaviour, { what: "forbidden", ticks: f.ticks });
+  for (const f of event.detail.forced || []) next.set(f.behaviour, { what: "forced", ticks: f.ticks });
+  controlled = next;
+  markControl();
+});
 
 function isExecutable(name) {
   const b = behaviours.get(name);
@@ -335,6 +367,7 @@ function showNetwork(network) {
     buildTable();
   }
   markExecutable();
+  markControl();
   applyView();
   if (network.selected !== undefined) setSelected(network.selected);
   nodeCount.textContent = String(cy.nodes().length);
@@ -504,6 +537,8 @@ function stateText(node) {
   const parts = [];
   if (node.hasClass("selected")) parts.push("selected");
   if (node.hasClass("executable")) parts.push("executable");
+  const badge = controlled.get(node.data("name"));
+  if (badge && node.data("kind") === "behaviour") parts.push(`${badge.what} (${badge.ticks} ticks left)`);
   return parts.join(", ");
 }
 

@@ -31,7 +31,16 @@ Every event has an integer ``id`` and JSON ``data``. The events, by ``event`` na
     ``{count}``: the number of connected clients, whenever it changes.
 ``runner``
     ``{running, tick_rate, scenario, seed}`` after pause, resume, a tick-rate change or a
-    reset.
+    reset (and after a breakpoint paused the run).
+``breakpoint``
+    ``{id, kind, tick, reason, running}`` for each breakpoint a tick fired
+    (`app.agent.breakpoints`), after that tick's ``tick`` event; the runner paused before
+    the next tick (``running`` false), e.g. ``reason`` "energy of Bake crossed 20.0
+    upward: 18.2 → 21.4".
+``control``
+    ``{forced: [{behaviour, ticks}], forbidden: [{behaviour, ticks}], breakpoints?}``
+    (ticks left) after a force, forbid, release or breakpoint command, and after every
+    tick that changed the ticks left (`app.web.control`).
 
 A client reconnecting with ``Last-Event-ID`` gets the events it missed, in order, then
 the live stream; the stream never replays an event twice. A client that falls
