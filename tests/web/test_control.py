@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from collections.abc import AsyncIterator, Callable
 from contextlib import asynccontextmanager
+from pathlib import Path
 from typing import Any
 
 import anyio
@@ -13,6 +14,7 @@ import pytest
 
 from app.settings import Settings
 from app.web.app import create_app
+from tests.web.test_load_persistence import crash_image
 
 pytestmark = pytest.mark.anyio
 
@@ -240,3 +242,29 @@ async def test_sse_breakpoint_event_arrives_after_its_tick_and_the_runner_is_pau
     assert hit.data["reason"] == f"selection changed: {EXPLORE} → {ticks[-1].data['selected']}"
     assert after.data["running"] is False
     assert runner["running"] is False and runner["tick"] == hit.data["tick"]
+
+
+async def test_a_crash_image_between_snapshots_replays_the_journalled_control_commands(
+    real_settings: Callable[..., Settings], tmp_path: Path
+) -> None:
+    settings = real_settings(snapshot_every=1000)
+    async with real_service(settings) as client:
+        await step(client)
+        await client.post("/api/breakpoints", json={"kind": "selection_changed"})
+        await client.post("/api/breakpoints", json={"kind": "stuck"})
+        await client.request("DELETE", "/api/breakpoints/2", json={})
+        await client.post(f"/api/behaviours/{EXPLORE}/forbid", json={"ticks": 4})
+        banned = [(await step(client))["selected"] for _ in range(2)]
+        await client.post(f"/api/behaviours/{EXPLORE}/force", json={"ticks": 9})
+        await step(client)
+        image = crash_image(settings.database_url, tmp_path / "crash.db")
+    async with real_service(real_settings(database_url=image)) as client:
+        control = (await client.get("/api/control")).json()
+        runner = (await client.get("/api/runner")).json()
+        health = (await client.get("/healthz")).json()
+    assert banned == [None, None]
+    assert runner["tick"] == 4
+    assert control["forced"] == [{"behaviour": EXPLORE, "ticks": 8}]
+    assert control["forbidden"] == []  # the force lifted the ban
+    assert [(b["id"], b["kind"]) for b in control["breakpoints"]] == [(1, "selection_changed")]
+    assert health["error_count"] == 0  # every replayed tick matched its row
