@@ -24,6 +24,7 @@ const names = document.getElementById("control-names");
 
 let control = { forced: [], forbidden: [], breakpoints: [] };
 let running = null;
+let runnerTick = null; // the runner's tick when last told (a hit of an older tick is not why it is paused)
 let hitShown = null; // the hit the banner shows
 
 const DIRECTION = { up: "upward", down: "downward", either: "either way" };
@@ -100,6 +101,7 @@ on("runner", (data) => {
 });
 on("snapshot", (data) => {
   if (data.runner && typeof data.runner.running === "boolean") running = data.runner.running;
+  if (data.runner && typeof data.runner.tick === "number") runnerTick = data.runner.tick;
   keepNames(data.behaviours, data.goals);
   refresh();
 });
@@ -166,13 +168,17 @@ async function refresh() {
   try {
     const view = await api("/api/control");
     keep(view);
-    if (view && view.last_hit && running === false && !hitShown) showHit(view.last_hit);
+    const hit = view && view.last_hit;
+    if (hit && running === false && !hitShown && (runnerTick === null || hit.tick === runnerTick)) showHit(hit);
   } catch {
     // an agent without control, or the server is away: the panel keeps what it showed
   }
 }
 
 on("control", keep);
+on("tick", (data) => {
+  if (typeof data.tick === "number") runnerTick = data.tick;
+});
 
 // --- names for the forms --------------------------------------------------------------------
 
@@ -265,6 +271,7 @@ document.getElementById("btn-forbid").addEventListener("click", () => forceOrFor
 
 api("/api/runner").then((r) => {
   if (r && typeof r.running === "boolean") running = r.running;
+  if (r && typeof r.tick === "number") runnerTick = r.tick;
   refresh();
 }, () => refresh());
 refreshNames();
