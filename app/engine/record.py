@@ -73,6 +73,8 @@ class Reason(StrEnum):
     COMMITMENT = "commitment"
     TIE_BREAK = "tie_break"
     ONLY_EXECUTABLE = "only_executable"
+    FORCED = "forced"
+    """A person forced it (`app.agent.control`), whatever its energy."""
     NONE = "none"
 
 
@@ -191,11 +193,14 @@ def decision_record(
     start: Mapping[str, float],
     trace: Sequence[SpreadTrace],
     selected: str | None,
+    forced: str | None = None,
+    banned: Collection[str] = (),
 ) -> DecisionRecord:
     """The `DecisionRecord` of a decision that kept its `trace` (`BehaviourNetwork.decide`).
 
     `order` is the behaviours in declaration order, `energies` their energies at the
-    selection, `start` the activation the decision began with.
+    selection, `start` the activation the decision began with. `forced` and `banned` are a
+    person's control: a forbidden behaviour does not compete (it is no runner-up).
     """
     for step in trace:
         len(step.contributions)  # a ledger groups its entries once, not once per behaviour
@@ -210,15 +215,21 @@ def decision_record(
         )
         for name in order
     )
-    competing = [(b.name, b.energy + b.bonus) for b in behaviours if b.executable]
+    competing = [
+        (b.name, b.energy + b.bonus) for b in behaviours if b.executable and b.name not in banned
+    ]
     runner_up, margin = _runner_up(competing, selected)
-    reason = _reason(
-        behaviours=behaviours,
-        competing=competing,
-        selected=selected,
-        threshold=threshold,
-        runner_up=runner_up,
-        margin=margin,
+    reason = (
+        Reason.FORCED
+        if forced is not None and selected == forced
+        else _reason(
+            behaviours=behaviours,
+            competing=competing,
+            selected=selected,
+            threshold=threshold,
+            runner_up=runner_up,
+            margin=margin,
+        )
     )
     steps = tuple(
         IterationRecord(

@@ -169,7 +169,11 @@ class Runner:
             on_error=self.record_error,
         )
         self.publisher = Publisher(self, broadcaster)
-        self.hooks: list[TickHook] = [self.publisher.tick_written]
+        from app.web.control import Controller
+
+        self.control = Controller(self)
+        """Breakpoints, force and forbid (`app.web.control`)."""
+        self.hooks: list[TickHook] = [self.publisher.tick_written, self.control.tick_written]
         self.clock = clock
         self.lock = AgentLock()
         self.running = settings.start_running
@@ -364,6 +368,8 @@ class Runner:
         outcome = agent.tick()
         result = jsonable(outcome.as_dict())
         self.agent_tick = int(result["tick"])
+        if result.get("breakpoints"):
+            self.running = False  # a breakpoint fired: no tick after this one (app.web.control)
         learned = result.get("learned") or {}
         goals_changed = bool(result.get("goal_changes") or learned.get("goals"))
         self._since_snapshot += 1

@@ -4,6 +4,7 @@ from fastapi import APIRouter
 
 from app.web.routes import (
     behaviours,
+    control,
     events,
     goals,
     health,
@@ -20,6 +21,7 @@ api_router = APIRouter()
 for module in (
     goals,
     behaviours,
+    control,
     network,
     world,
     history,
