@@ -20,6 +20,7 @@
 // HTML. The canvases' text alternative is the summary table below them.
 
 import { api, clear, element, formatEnergy, on, start } from "./live.js";
+import { follow, go, viewing } from "./timeline.js";
 
 /* global uPlot */
 
@@ -112,6 +113,50 @@ function drawMarkers(u, labelled) {
   ctx.restore();
 }
 
+/** A solid line at the tick the timeline shows (timeline.js), when it is a past one. */
+function drawViewed(u) {
+  const tick = viewing();
+  if (tick === null) return;
+  const { ctx, bbox } = u;
+  const x = Math.round(u.valToPos(tick, "x", true)) + 0.5;
+  if (x < bbox.left || x > bbox.left + bbox.width) return;
+  const ratio = window.devicePixelRatio || 1;
+  ctx.save();
+  ctx.strokeStyle = "#1f4fb0";
+  ctx.lineWidth = 2 * ratio;
+  ctx.beginPath();
+  ctx.moveTo(x, bbox.top);
+  ctx.lineTo(x, bbox.top + bbox.height);
+  ctx.stroke();
+  ctx.restore();
+}
+
+/** The stored tick nearest to `value` among the ticks shown, or null. */
+function nearestTick(value) {
+  if (!ticks.length || !Number.isFinite(value)) return null;
+  let lo = 0;
+  let hi = ticks.length - 1;
+  while (lo < hi) {
+    const mid = (lo + hi) >> 1;
+    if (ticks[mid] < value) lo = mid + 1;
+    else hi = mid;
+  }
+  return lo > 0 && value - ticks[lo - 1] < ticks[lo] - value ? ticks[lo - 1] : ticks[lo];
+}
+
+/** A click on a chart shows that tick (the nearest stored one) on every page. */
+function jumpOnClick(box, chartOf) {
+  box.addEventListener("click", (event) => {
+    const chart = chartOf();
+    if (!chart) return;
+    const rect = chart.over.getBoundingClientRect();
+    const x = event.clientX - rect.left;
+    if (x < 0 || x > rect.width) return;
+    const tick = nearestTick(chart.posToVal(x, "x"));
+    if (tick !== null) go(tick);
+  });
+}
+
 /** The selected chart's points: one small square per tick, in its behaviour's row. */
 function drawSelected(u) {
   const { ctx } = u;
@@ -157,7 +202,7 @@ function energyOptions() {
       { label: `${name} (lowest)`, stroke: colourOf(name), width: 1.25, points: { show: false }, spanGaps: false },
     ])],
     bands: names.map((name, i) => ({ series: [2 * i + 1, 2 * i + 2], fill: colourOf(name, 0.3) })),
-    hooks: { draw: [(u) => drawMarkers(u, true)] },
+    hooks: { draw: [(u) => drawMarkers(u, true), drawViewed] },
   };
 }
 
@@ -179,7 +224,7 @@ function selectedOptions() {
       },
     ],
     series: [{}, { label: "selected", stroke: "transparent", paths: () => null, points: { show: false } }],
-    hooks: { draw: [(u) => drawMarkers(u, false), drawSelected] },
+    hooks: { draw: [(u) => drawMarkers(u, false), drawSelected, drawViewed] },
   };
 }
 
@@ -273,7 +318,11 @@ function addMarker(tick, goal, change, text) {
   const marker = { tick, text };
   markers.set(key, marker);
   if (markers.size > MAX_MARKERS) markers.delete(markers.keys().next().value);
-  markerList.prepend(element("li", { text: `tick ${tick}: ${text}`, attrs: { "data-tick": tick } }));
+  const li = element("li", { attrs: { "data-tick": tick } });
+  const jump = element("button", { text: `tick ${tick}`, className: "link-button", attrs: { type: "button", "aria-label": `Show tick ${tick}` } });
+  jump.addEventListener("click", () => go(tick));
+  li.append(jump, document.createTextNode(`: ${text}`));
+  markerList.prepend(li);
   while (markerList.children.length > MAX_MARKERS) markerList.lastElementChild.remove();
 }
 
@@ -507,6 +556,14 @@ on("snapshot", (data) => {
     loadHistory();
   }
 });
+
+jumpOnClick(energyBox, () => energyChart);
+jumpOnClick(selectedBox, () => selectedChart);
+function redrawViewed() {
+  if (energyChart) energyChart.redraw(false, false);
+  if (selectedChart) selectedChart.redraw(false, false);
+}
+follow({ show: redrawViewed, live: redrawViewed });
 
 loadHistory();
 start();

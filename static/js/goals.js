@@ -9,6 +9,7 @@
 // says so instead of overwriting it.
 
 import { ApiError, api, element, on, start } from "./live.js";
+import { follow, viewing } from "./timeline.js";
 
 const COLUMN_OF_STATUS = {
   active: "current",
@@ -59,7 +60,8 @@ function versionHeaders(id) {
 }
 
 function setButtons(card, busy) {
-  const offline = document.body.dataset.live === "closed";
+  // Offline, or a past tick shown (timeline.js): goals can only be changed now, live.
+  const offline = document.body.dataset.live === "closed" || viewing() !== null;
   for (const button of card.querySelectorAll("button, input")) {
     button.disabled = busy || offline;
     if (offline && !busy) button.dataset.offline = "true";
@@ -255,11 +257,28 @@ let snapshotSeen = false;
 
 on("snapshot", (data) => {
   snapshotSeen = true;
-  applyAll(data.goals);
+  if (viewing() === null) applyAll(data.goals);
 });
-on("goal", (data) => applyGoal(data.goal));
+on("goal", (data) => viewing() === null && applyGoal(data.goal));
 on("clients", (data) => showClients(data.count));
 
 // Show the goals at once; the stream's snapshot, newer, wins if it came first.
-api("/api/goals").then((list) => snapshotSeen || applyAll(list), (err) => console.error("dbn: goals", err));
+api("/api/goals").then((list) => snapshotSeen || viewing() !== null || applyAll(list), (err) => console.error("dbn: goals", err));
+
+function setAllButtons() {
+  for (const card of cards.values()) setButtons(card, false);
+}
+// After the controls bar gives the buttons back on reconnecting: not while in the past.
+window.addEventListener("dbn:live", () => viewing() !== null && setAllButtons());
+// A past tick: the goals as they were then, read only; back to live: the goals of now.
+follow({
+  show: (record) => {
+    applyAll(record.goals);
+    setAllButtons();
+  },
+  live: () => {
+    setAllButtons();
+    api("/api/goals").then((list) => viewing() === null && applyAll(list), (err) => console.error("dbn: goals", err));
+  },
+});
 start();

@@ -4,6 +4,7 @@
 // again at most twice a second while ticks arrive.
 
 import { api, clear, element, on, onNextFrame, start, throttle } from "./live.js";
+import { follow, viewing } from "./timeline.js";
 
 const canvas = document.getElementById("map-canvas");
 const ctx = canvas.getContext("2d");
@@ -136,8 +137,10 @@ function showWorld(w) {
 }
 
 async function refreshWorld() {
+  if (viewing() !== null) return; // a past tick is shown (timeline.js)
   try {
-    showWorld(await api("/api/world"));
+    const w = await api("/api/world");
+    if (viewing() === null) showWorld(w);
   } catch (err) {
     console.error("dbn: world", err);
   }
@@ -145,12 +148,14 @@ async function refreshWorld() {
 const refreshWorldSoon = throttle(refreshWorld, 500);
 
 on("snapshot", (data) => {
+  if (viewing() !== null) return;
   showWorld(data.world);
   if (data.tick) selectedLabel.textContent = data.tick.selected ?? "none";
 });
 const drawSoon = onNextFrame(draw);
 
 on("tick", (data) => {
+  if (viewing() !== null) return;
   if (world) {
     if (data.position !== undefined) world.robot = data.position;
     if (data.path !== undefined) world.path = data.path;
@@ -158,6 +163,15 @@ on("tick", (data) => {
   }
   selectedLabel.textContent = data.selected ?? "none";
   refreshWorldSoon();
+});
+
+// A past tick: its world view and selection; back to live: the world of now.
+follow({
+  show: (record) => {
+    showWorld(record.world);
+    selectedLabel.textContent = record.selected ?? "none";
+  },
+  live: refreshWorld,
 });
 
 refreshWorld();

@@ -19,6 +19,7 @@
 // text form. Text from tags is drawn by cytoscape on the canvas or set as textContent.
 
 import { api, clear, element, formatEnergy, on, start, throttle } from "./live.js";
+import { follow, viewing } from "./timeline.js";
 
 /* global cytoscape */
 
@@ -84,6 +85,7 @@ let contributionsFor = null; // whose contributions they are
 let behaviours = new Map(); // name → behaviour from /api/behaviours
 let truths = new Set(); // true propositions (lower case) of the latest tick
 let pendingEnergies = null;
+let pastExecutable = null; // while a past tick is shown: its executable behaviours (timeline.js)
 const rows = new Map(); // node id → {tr, energy, state} of the node table
 
 const style = [
@@ -182,6 +184,7 @@ function label(name, kind, energy) {
 }
 
 function isExecutable(name) {
+  if (pastExecutable) return pastExecutable.has(name);
   const b = behaviours.get(name);
   if (!b) return false;
   return (b.preconditions || []).every((p) => truths.has(String(p).toLowerCase()));
@@ -661,8 +664,10 @@ async function refreshTags() {
 const refreshTagsSoon = throttle(refreshTags, TAGS_MS);
 
 async function refreshState() {
+  if (viewing() !== null) return;
   try {
-    showPropositions(await api("/api/state"));
+    const state = await api("/api/state");
+    if (viewing() === null) showPropositions(state);
   } catch (err) {
     console.error("dbn: state", err);
   }
@@ -679,8 +684,10 @@ async function refreshBehaviours() {
 }
 
 async function refreshNetwork() {
+  if (viewing() !== null) return;
   try {
-    showNetwork(await api("/api/network"));
+    const network = await api("/api/network");
+    if (viewing() === null) showNetwork(network);
   } catch (err) {
     console.error("dbn: network", err);
   }
@@ -696,6 +703,7 @@ on("snapshot", (data) => {
   keepBehaviours(data.behaviours);
   if (data.tick) keepTruths(data.tick.state);
   refreshState();
+  if (viewing() !== null) return;
   showNetwork(data.network);
   if (data.tick && data.tick.selected !== undefined) setSelected(data.tick.selected);
   if (data.tick && Array.isArray(data.tick.contributions)) {
@@ -707,7 +715,7 @@ on("snapshot", (data) => {
 // A new structure: the behaviours' lists first (they place the nodes), then the drawing.
 on("network", async (data) => {
   await refreshBehaviours();
-  showNetwork(data);
+  if (viewing() === null) showNetwork(data);
   refreshTags();
 });
 const refreshLinksSoon = throttle(refreshNetwork, LINKS_MS);
@@ -734,6 +742,7 @@ const showTick = throttle(() => {
 }, ENERGY_MS);
 
 on("tick", (data) => {
+  if (viewing() !== null) return; // a past tick is shown (timeline.js)
   pendingEnergies = data;
   showTick();
   refreshTagsSoon();
@@ -743,6 +752,32 @@ on("tick", (data) => {
   const key = Array.isArray(data.state) ? data.state.join("\n") : null;
   if (key !== null && truthKey !== null && key !== truthKey) refreshLinksSoon();
   truthKey = key;
+});
+
+/** Draw a past tick's record (GET /api/ticks/{tick}): its network, energies, selection
+ * and executable behaviours; and, when `null`, the live network again. */
+function showPast(record) {
+  pastExecutable = new Set((record.behaviours || []).filter((b) => b.executable).map((b) => String(b.name)));
+  contributions = null;
+  if (Array.isArray(record.state)) {
+    keepTruths(record.state);
+    showPropositions(record.state);
+  }
+  showNetwork(record.network);
+  showEnergies(Object.fromEntries((record.behaviours || []).map((b) => [b.name, b.energy])));
+  setSelected(record.selected ?? null);
+  markExecutable();
+  if (inspected) showDetails(inspected);
+  document.body.dataset.tick = String(record.tick);
+}
+follow({
+  show: showPast,
+  live: () => {
+    pastExecutable = null;
+    truthKey = null;
+    refreshState();
+    refreshNetwork();
+  },
 });
 
 refreshState();
