@@ -195,17 +195,16 @@ export function showDecision(r) {
   }
 }
 
-/** Rows {iteration, energies: {behaviour: energy}} from the iterations answer, whichever
- * of the plain shapes it has (a list, or an object holding one under `iterations`). */
+/** Rows {iteration, threshold, selected, energies: {behaviour: energy}} from the answer of
+ * GET /api/ticks/{tick}/iterations (its `steps`). */
 function iterationRows(data) {
-  const list = Array.isArray(data) ? data : data && Array.isArray(data.iterations) ? data.iterations : [];
-  return list.map((item, i) => {
-    if (item && typeof item === "object" && !Array.isArray(item)) {
-      const energies = item.energies && typeof item.energies === "object" ? item.energies : item;
-      return { iteration: item.iteration ?? i + 1, energies };
-    }
-    return { iteration: i + 1, energies: {} };
-  });
+  const list = data && Array.isArray(data.steps) ? data.steps : [];
+  return list.map((item, i) => ({
+    iteration: item.iteration ?? i + 1,
+    threshold: item.threshold,
+    selected: item.selected ?? null,
+    energies: item.energies && typeof item.energies === "object" ? item.energies : {},
+  }));
 }
 
 async function showIterations() {
@@ -236,6 +235,14 @@ async function showIterations() {
     for (const r of shownRows) tr.append(element("td", { text: formatEnergy(r.energies[name]) }));
     iterBody.append(tr);
   }
+  const theta = element("tr");
+  theta.append(element("th", { text: "threshold θ", attrs: { scope: "row" } }));
+  for (const r of shownRows) theta.append(element("td", { text: formatEnergy(r.threshold) }));
+  const pick = element("tr");
+  pick.append(element("th", { text: "selects", attrs: { scope: "row" } }));
+  for (const r of shownRows) pick.append(element("td", { text: r.selected ?? "–" }));
+  iterBody.append(theta, pick);
+  iterBody.dataset.iterations = String(rows.length);
 }
 iterDetails.addEventListener("toggle", () => iterDetails.open && showIterations());
 
