@@ -273,7 +273,10 @@ window.addEventListener("dbn:live", () => viewing() !== null && setAllButtons())
 // A past tick: the goals as they were then, read only; back to live: the goals of now.
 follow({
   show: (record) => {
-    applyAll(record.goals);
+    // A record's goals carry no store id: the card of the goal with that name is reused.
+    const idByName = new Map([...goals.values()].map((g) => [g.name, g.id]));
+    const past = (record.goals || []).map((g) => ({ ...g, id: g.id ?? idByName.get(g.name) ?? `past:${g.name}` }));
+    applyAll(past);
     setAllButtons();
   },
   live: () => {

@@ -728,6 +728,7 @@ const showTick = throttle(() => {
   pendingEnergies = null;
   if (!data) return;
   window.requestAnimationFrame(() => {
+    if (viewing() !== null) return; // a past tick was chosen meanwhile
     keepTruths(data.state);
     showEnergies(data.energies);
     setSelected(data.selected);

@@ -275,8 +275,8 @@ on("snapshot", (data) => {
 });
 
 slider.addEventListener("input", () => {
+  const t = Number(slider.value); // before stopPlaying redraws the slider at the old tick
   stopPlaying();
-  const t = Number(slider.value);
   if (latest !== null && t >= latest && view === null) return;
   go(t);
 });
@@ -293,8 +293,8 @@ liveButton.addEventListener("click", goLive);
 bannerLive.addEventListener("click", goLive);
 jumpForm.addEventListener("submit", (event) => {
   event.preventDefault();
-  stopPlaying();
   const value = Number.parseInt(jumpInput.value, 10);
+  stopPlaying();
   if (!Number.isFinite(value)) {
     say("Tick: a whole number is needed.");
     return;

@@ -284,11 +284,28 @@ def test_diff_when_two_ticks_are_compared_then_links_goals_and_selection_changes
 ) -> None:
     server = kitchen_learned(live_server, scenarios)
     server.api("POST", "/api/runner/pause")
-    a, b = first_tick(server), runner_tick(server)
-    ra, rb = tick_record(server, a), tick_record(server, b)
 
     def key(link: dict[str, Any]) -> str:
         return f"{link['type']}|{link['source']}|{link['target']}|{link.get('proposition') or ''}"
+
+    def goal_names(record: dict[str, Any]) -> set[str]:
+        return {g["name"] for g in record["goals"]}
+
+    # A: the first tick (only Explore); B: the first tick that knows the kitchen's goal
+    # and has links A lacks.
+    a = first_tick(server)
+    ra = tick_record(server, a)
+    links_at_a = {key(link) for link in ra["network"]["links"]}
+    b = a
+    rb = ra
+    for tick in range(a + 1, runner_tick(server) + 1):
+        rb = tick_record(server, tick)
+        links = {key(link) for link in rb["network"]["links"]}
+        if "Bake Cake" in goal_names(rb) and links - links_at_a:
+            b = tick
+            break
+    assert b > a, "no stored tick knows the kitchen's goal with new links"
+    assert goal_names(ra) == {"Explore"}
 
     def text(link: dict[str, Any]) -> str:
         via = f" (via {link['proposition']})" if link.get("proposition") else ""
