@@ -43,6 +43,16 @@ def kitchen_learned(server: Any, scenarios: Any, tick_rate: float = 10) -> Any:
     return server
 
 
+def richest_tick(server: Any) -> int:
+    """The first stored tick with the most behaviours in its decision."""
+    best, most = first_tick(server), -1
+    for tick in range(first_tick(server), runner_tick(server) - 1):
+        count = len(tick_record(server, tick)["behaviours"])
+        if count > most:
+            best, most = tick, count
+    return best
+
+
 def shown(page: Page, tick: int) -> None:
     """Wait until every follower of the timeline has drawn `tick`'s record."""
     expect(page.locator("body")).to_have_attribute("data-shown-tick", str(tick), timeout=SLOW_MS)
@@ -72,7 +82,16 @@ def test_scrubber_when_stepped_back_then_every_page_draws_that_tick_until_live(
     expect(page.locator("#tl-live")).to_have_attribute("aria-pressed", "true")
 
     page.locator("#tl-back").click()
-    tick = view_tick(page)
+    back = view_tick(page)
+    assert back < runner_tick(server)
+    shown(page, back)
+    # The robot bakes quickly and then has nothing left to do (an empty network): go to
+    # just after the tick with the most behaviours, then step back onto it.
+    tick = richest_tick(server)
+    page.get_by_label("Go to tick").fill(str(tick + 1))
+    page.get_by_role("button", name="Go", exact=True).click()
+    shown(page, tick + 1)
+    page.locator("#tl-back").click()
     shown(page, tick)
     record = tick_record(server, tick)
     banner = page.locator("#past-banner")
