@@ -23,9 +23,12 @@ MIN_TICK_RATE: Final = 0.1
 MAX_TICK_RATE: Final = 1_000.0
 """Fastest tick rate."""
 SQLITE_INT_MIN: Final = -(2**63)
-"""Smallest integer the store (SQLite's signed 64-bit INTEGER) can hold."""
+"""Smallest integer the store can hold (SQLite's INTEGER and PostgreSQL's BIGINT are signed
+64-bit; `app.store.models.BigInt` is the column type)."""
 SQLITE_INT_MAX: Final = 2**63 - 1
 """Largest integer the store can hold."""
+ROBOT_PATTERN: Final = r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$"
+"""A robot's name: 1 to 64 letters, digits, ``_ . -``, not starting with a sign."""
 
 
 def is_loopback(host: str) -> bool:
@@ -64,7 +67,15 @@ class Settings(BaseSettings):
     )
 
     database_url: str = Field(
-        "sqlite:///dbn.db", description="SQLAlchemy URL of the on-board store (§3.4)"
+        "sqlite:///dbn.db",
+        description="SQLAlchemy URL of the on-board store (§3.4): an SQLite file, or "
+        "PostgreSQL (postgresql+psycopg://user@host/db, the postgres extra) shared by robots",
+    )
+    robot: str = Field(
+        "default",
+        pattern=ROBOT_PATTERN,
+        description="the robot this service drives: it continues that robot's newest run in "
+        "the store; one service per robot and store (`--robot`, `DBN_ROBOT`)",
     )
     host: str = Field("127.0.0.1", description="address `dbn serve` listens on")
     port: int = Field(8000, ge=0, le=65_535, description="port `dbn serve` listens on")

@@ -18,6 +18,7 @@ from typing import Any
 
 from sqlalchemy import (
     JSON,
+    BigInteger,
     Boolean,
     DateTime,
     Dialect,
@@ -31,6 +32,7 @@ from sqlalchemy import (
     TypeDecorator,
     UniqueConstraint,
 )
+from sqlalchemy.dialects.postgresql import JSONB
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
 
 from app.engine.vocabulary import GoalStatus
@@ -42,6 +44,23 @@ NAMING_CONVENTION = {
     "fk": "fk_%(table_name)s_%(column_0_name)s_%(referred_table_name)s",
     "pk": "pk_%(table_name)s",
 }
+
+
+JSONDocument = JSON().with_variant(JSONB(), "postgresql")
+"""A JSON column: JSONB on PostgreSQL (binary, indexable), SQLite's JSON text elsewhere.
+JSONB keeps lists in order but not the order of an object's keys."""
+
+OrderedJSON = JSON
+"""A JSON document kept as written, key order included (``json`` on PostgreSQL): the agent
+snapshot, whose dicts' order is the agent's own order (behaviours declared first win
+ties; energies are summed in that order), so a restored agent is the same agent."""
+
+BigInt = BigInteger().with_variant(Integer(), "sqlite")
+"""A signed 64-bit integer: BIGINT on PostgreSQL (INTEGER there is 32-bit); SQLite's
+INTEGER is 64-bit already (and keeps its type name, so existing files need no change)."""
+
+DEFAULT_ROBOT = "default"
+"""The robot of a store that names none (every run before robots existed)."""
 
 
 def utcnow() -> datetime:
@@ -73,18 +92,23 @@ class Base(DeclarativeBase):
 
 
 class Run(Base):
-    """One scenario played with one seed; `snapshot` lets a restart continue it."""
+    """One scenario played with one seed by one robot; `snapshot` lets a restart
+    continue it. Several robots share a store: each service continues its robot's
+    newest run."""
 
     __tablename__ = "runs"
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    robot: Mapped[str] = mapped_column(
+        String(64), default=DEFAULT_ROBOT, server_default=DEFAULT_ROBOT, index=True
+    )
     scenario: Mapped[str] = mapped_column(String(500))
-    seed: Mapped[int] = mapped_column(Integer)
+    seed: Mapped[int] = mapped_column(BigInt)
     require_approval: Mapped[bool | None] = mapped_column(Boolean, nullable=True)
     created: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow)
     updated: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow, onupdate=utcnow)
     tick: Mapped[int] = mapped_column(Integer, default=0)
-    snapshot: Mapped[dict[str, Any] | None] = mapped_column(JSON, nullable=True)
+    snapshot: Mapped[dict[str, Any] | None] = mapped_column(OrderedJSON, nullable=True)
 
 
 class TagRead(Base):
@@ -96,7 +120,7 @@ class TagRead(Base):
     run_id: Mapped[int] = mapped_column(ForeignKey("runs.id", ondelete="CASCADE"), index=True)
     tick: Mapped[int] = mapped_column(Integer)
     object: Mapped[str] = mapped_column(String(500))
-    raw: Mapped[Any] = mapped_column(JSON, nullable=True)
+    raw: Mapped[Any] = mapped_column(JSONDocument, nullable=True)
     accepted: Mapped[bool] = mapped_column(Boolean)
     reason: Mapped[str | None] = mapped_column(Text, nullable=True)
     read_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow)
@@ -141,10 +165,10 @@ class BehaviourRow(Base):
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
     run_id: Mapped[int] = mapped_column(ForeignKey("runs.id", ondelete="CASCADE"), index=True)
     name: Mapped[str] = mapped_column(String(500))
-    preconditions: Mapped[list[str]] = mapped_column(JSON, default=list)
-    add: Mapped[list[str]] = mapped_column(JSON, default=list)
-    delete: Mapped[list[str]] = mapped_column(JSON, default=list)
-    action: Mapped[dict[str, Any] | None] = mapped_column(JSON, nullable=True)
+    preconditions: Mapped[list[str]] = mapped_column(JSONDocument, default=list)
+    add: Mapped[list[str]] = mapped_column(JSONDocument, default=list)
+    delete: Mapped[list[str]] = mapped_column(JSONDocument, default=list)
+    action: Mapped[dict[str, Any] | None] = mapped_column(JSONDocument, nullable=True)
     source_tag: Mapped[str | None] = mapped_column(String(500), nullable=True)
     created: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow)
 
@@ -159,10 +183,10 @@ class TickRow(Base):
     run_id: Mapped[int] = mapped_column(ForeignKey("runs.id", ondelete="CASCADE"))
     tick: Mapped[int] = mapped_column(Integer)
     selected: Mapped[str | None] = mapped_column(String(500), nullable=True)
-    energies: Mapped[dict[str, float]] = mapped_column(JSON, default=dict)
+    energies: Mapped[dict[str, float]] = mapped_column(JSONDocument, default=dict)
     x: Mapped[int | None] = mapped_column(Integer, nullable=True)
     y: Mapped[int | None] = mapped_column(Integer, nullable=True)
-    goal_changes: Mapped[list[dict[str, Any]]] = mapped_column(JSON, default=list)
+    goal_changes: Mapped[list[dict[str, Any]]] = mapped_column(JSONDocument, default=list)
     created: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow)
 
 

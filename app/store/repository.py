@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
+from datetime import datetime
 from typing import Any
 
 from sqlalchemy import delete, func, insert, select, update
@@ -16,6 +17,7 @@ from sqlalchemy.orm import Session
 
 from app.engine.vocabulary import GoalStatus
 from app.store.models import (
+    DEFAULT_ROBOT,
     BehaviourRow,
     CommandRow,
     GoalRow,
@@ -63,9 +65,87 @@ class TagRecord:
 # --- runs -------------------------------------------------------------------------
 
 
-def latest_run(session: Session) -> Run | None:
-    """The most recently created run, the one a restarted service continues."""
-    return session.scalars(select(Run).order_by(Run.id.desc()).limit(1)).first()
+def latest_run(session: Session, *, robot: str = DEFAULT_ROBOT) -> Run | None:
+    """The robot's most recently created run, the one a restarted service continues."""
+    query = select(Run).where(Run.robot == robot).order_by(Run.id.desc()).limit(1)
+    return session.scalars(query).first()
+
+
+def get_run(session: Session, *, run_id: int) -> Run | None:
+    """The run with this id, or None."""
+    return session.get(Run, run_id)
+
+
+@dataclass(frozen=True)
+class RunSummary:
+    """A run as the runs list shows it: no snapshot, its stored history's extent."""
+
+    id: int
+    robot: str
+    scenario: str
+    seed: int
+    created: datetime
+    updated: datetime
+    first_tick: int | None
+    last_tick: int | None
+    ticks: int
+
+
+def list_runs(
+    session: Session, *, robot: str | None = None, before: int | None = None, limit: int = 100
+) -> list[RunSummary]:
+    """Runs newest first (of one robot, or all), at most `limit`, with ids below
+    `before`; each with the first and last tick of its stored history."""
+    history = (
+        select(
+            TickRow.run_id,
+            func.min(TickRow.tick).label("first"),
+            func.max(TickRow.tick).label("last"),
+            func.count().label("tick_count"),
+        )
+        .group_by(TickRow.run_id)
+        .subquery()
+    )
+    query = (
+        select(
+            Run.id,
+            Run.robot,
+            Run.scenario,
+            Run.seed,
+            Run.created,
+            Run.updated,
+            history.c.first,
+            history.c.last,
+            history.c.tick_count,
+        )
+        .outerjoin(history, history.c.run_id == Run.id)
+        .order_by(Run.id.desc())
+        .limit(limit)
+    )
+    if robot is not None:
+        query = query.where(Run.robot == robot)
+    if before is not None:
+        query = query.where(Run.id < before)
+    return [
+        RunSummary(
+            id=row.id,
+            robot=row.robot,
+            scenario=row.scenario,
+            seed=row.seed,
+            created=row.created,
+            updated=row.updated,
+            first_tick=row.first,
+            last_tick=row.last,
+            ticks=int(row.tick_count or 0),
+        )
+        for row in session.execute(query)
+    ]
+
+
+def list_robots(session: Session) -> list[tuple[str, int]]:
+    """Every robot of the store with its number of runs, by name."""
+    query = select(Run.robot, func.count()).group_by(Run.robot).order_by(Run.robot)
+    return [(robot, int(count)) for robot, count in session.execute(query)]
 
 
 def create_run(
@@ -75,9 +155,11 @@ def create_run(
     seed: int,
     require_approval: bool | None,
     snapshot: dict[str, Any] | None,
+    robot: str = DEFAULT_ROBOT,
 ) -> Run:
-    """A new run at tick 0."""
+    """A new run of `robot` at tick 0."""
     run = Run(
+        robot=robot,
         scenario=scenario,
         seed=seed,
         require_approval=require_approval,

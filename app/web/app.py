@@ -2,12 +2,13 @@
 
 `create_app(settings)` builds the app: the JSON API and SSE stream (`app.web.routes`),
 the GUI pages (`app.web.routes.pages`) and their static files at ``/static``. Its
-lifespan, in order: takes the store's writer lock (`app.store.lock`: a second service
-on the same SQLite file refuses to start), opens the database engine, runs the Alembic
-migrations (the only source of the schema), builds the broadcaster and the runner,
-which continues the run in the store or starts a new one, and starts the runner's loop
-task; on shutdown it stops the loop (waiting for a tick in progress, then writing the
-agent's snapshot), ends every SSE stream, disposes the engine and releases the lock.
+lifespan, in order: takes the robot's writer lock in the store (`app.store.lock`: a
+second service of the same robot on the same store refuses to start), opens the
+database engine, runs the Alembic migrations (the only source of the schema), builds
+the broadcaster and the runner, which continues the robot's run in the store or starts
+a new one, and starts the runner's loop task; on shutdown it stops the loop (waiting
+for a tick in progress, then writing the agent's snapshot), ends every SSE stream,
+disposes the engine and releases the lock.
 The lifespan's state is `ServiceState` on ``app.state.service``.
 
 Requests pass, outermost first: `SecurityHeaders` (headers on every response),
@@ -66,7 +67,7 @@ def create_app(
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
-        lock = writer if writer is not None else writer_lock(settings.database_url)
+        lock = writer if writer is not None else writer_lock(settings.database_url, settings.robot)
         engine = make_engine(settings.database_url)
         try:
             await asyncio.to_thread(upgrade, engine)

@@ -254,6 +254,7 @@ class Recorder:
                 seed=seed,
                 require_approval=self.settings.require_approval,
                 snapshot=agent.snapshot(),
+                robot=self.settings.robot,
             )
             adopted = self._mirror(session, Adopted(run.id, scenario, seed, spec, agent, 0))
         logger.info("started run %d (%s, seed %d)", adopted.run_id, scenario, seed)
@@ -267,7 +268,7 @@ class Recorder:
 
     def _continue_run(self) -> Adopted | None:
         with self.sessions() as session:
-            run = repository.latest_run(session)
+            run = repository.latest_run(session, robot=self.settings.robot)
             if run is None or run.snapshot is None or self._wants_new_run(run.scenario, run.seed):
                 return None
             run_id, scenario, seed, tick, snapshot = (

@@ -427,6 +427,7 @@ class Runner:
             "seed": self.seed,
             "tick_rate": self.tick_rate,
             "run_id": self.run_id,
+            "robot": self.settings.robot,
         }
 
     def scenarios(self) -> list[str]:

@@ -66,6 +66,7 @@ class RunnerOut(BaseModel):
     seed: int
     tick_rate: float
     run_id: int
+    robot: str = Field(description="the robot this service drives (`dbn serve --robot`)")
     scenarios: list[str]
 
 

@@ -35,6 +35,12 @@ def add_serve_parser(sub: Any) -> argparse.ArgumentParser:
         "--db", default=None, metavar="URL", help="database URL or SQLite file (default dbn.db)"
     )
     serve.add_argument(
+        "--robot",
+        default=None,
+        metavar="NAME",
+        help="the robot this service drives; several robots share one store (default: default)",
+    )
+    serve.add_argument(
         "--scenario", default=None, metavar="NAME|PATH", help="scenario (default dbn-cake)"
     )
     serve.add_argument("--seed", type=int, default=None, help="seed of a new run (default 0)")
@@ -63,6 +69,8 @@ def settings_from_args(args: argparse.Namespace) -> Any:
         overrides["port"] = args.port
     if args.db is not None:
         overrides["database_url"] = database_url(args.db)
+    if args.robot is not None:
+        overrides["robot"] = args.robot
     if args.scenario is not None:
         overrides["scenario"] = args.scenario
     if args.seed is not None:
@@ -131,7 +139,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
     settings = settings_from_args(args)
     load_scenario(settings.scenario)  # fail early, with the loader's message
     try:
-        writer = writer_lock(settings.database_url)  # one writer per store
+        writer = writer_lock(settings.database_url, settings.robot)  # one writer per robot
     except StoreBusyError as error:
         print(f"dbn: error: {error}", file=sys.stderr)
         return 3

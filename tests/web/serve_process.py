@@ -26,13 +26,15 @@ class DbnServe:
 
     count = 0
 
-    def __init__(self, db: Path, cwd: Path, **env: str) -> None:
+    def __init__(self, db: Path, cwd: Path, *args: str, **env: str) -> None:
+        """`args` come after ``--db db`` (a later ``--db URL`` there wins; `db` then only
+        names the output files)."""
         DbnServe.count += 1
         self.out_path = db.with_name(f"{db.name}.{DbnServe.count}.out")
         self.err_path = db.with_name(f"{db.name}.{DbnServe.count}.err")
         with self.out_path.open("w") as out, self.err_path.open("w") as err:
             self.process = subprocess.Popen(
-                [sys.executable, "-m", "app.cli", "serve", "--port", "0", "--db", str(db)],
+                [sys.executable, "-m", "app.cli", "serve", "--port", "0", "--db", str(db), *args],
                 cwd=cwd,
                 env={**os.environ, "DBN_TICK_RATE": "40", **env},
                 stdout=out,
