@@ -6,11 +6,12 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Annotated
 
-from fastapi import Depends, Request
+from fastapi import Depends, HTTPException, Query, Request, status
 from sqlalchemy import Engine
 from sqlalchemy.orm import Session, sessionmaker
 
-from app.settings import Settings
+from app.settings import SQLITE_INT_MAX, Settings
+from app.store import repository
 from app.web.broadcaster import Broadcaster
 from app.web.runner import Runner
 
@@ -47,3 +48,28 @@ def get_session(service: ServiceDep) -> Iterator[Session]:
 
 RunnerDep = Annotated[Runner, Depends(get_runner)]
 SessionDep = Annotated[Session, Depends(get_session)]
+
+
+def get_run_id(
+    runner: RunnerDep,
+    session: SessionDep,
+    run: Annotated[
+        int | None,
+        Query(
+            ge=1,
+            le=SQLITE_INT_MAX,
+            description="a run of the store (GET /api/runs), read-only; default: the current run",
+        ),
+    ] = None,
+) -> int:
+    """The run a read route shows: ``?run=`` (404 if the store has no such run) or the
+    current one."""
+    if run is None or run == runner.run_id:
+        return runner.run_id
+    if repository.get_run(session, run_id=run) is None:
+        raise HTTPException(status.HTTP_404_NOT_FOUND, f"no run with id {run}")
+    return run
+
+
+RunIdDep = Annotated[int, Depends(get_run_id)]
+"""The run id of a read route (see `get_run_id`)."""

@@ -110,6 +110,29 @@ class HistoryWindow(BaseModel):
     goal_changes: list[dict[str, Any]]
 
 
+class RunOut(BaseModel):
+    """A run of the store: robot, scenario, seed and its stored history's extent."""
+
+    id: int
+    robot: str
+    scenario: str
+    seed: int
+    created: str
+    updated: str
+    first_tick: int | None = Field(description="oldest stored tick (older ones pruned)")
+    last_tick: int | None
+    ticks: int = Field(description="stored ticks")
+    current: bool = Field(description="the run this service drives (the others are read-only)")
+
+
+class RobotOut(BaseModel):
+    """A robot of the store with its number of runs."""
+
+    name: str
+    runs: int
+    current: bool = Field(description="the robot this service drives")
+
+
 class TagOut(BaseModel):
     """A wireless tag read, accepted or rejected with its reason."""
 

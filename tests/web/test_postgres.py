@@ -1,8 +1,8 @@
 """The store and service tests again on a real PostgreSQL, and what only PostgreSQL has.
 
 The imported test functions are the SQLite ones of test_store, test_api, test_restart,
-test_goal_lifecycle and test_real_agent; here `database_url` is a fresh database of the
-session's PostgreSQL server (tests/postgres.py: a copy of a template migrated once), so
+test_runs, test_goal_lifecycle and test_real_agent; here `database_url` is a fresh
+database of the session's PostgreSQL server (tests/postgres.py: a copy of a template migrated once), so
 they run unchanged against it. They skip with a message where no PostgreSQL server is
 installed. The tests below them check the PostgreSQL parts: the column types (JSONB, a
 64-bit seed), the advisory writer lock per robot, several robots in one store, and a
@@ -33,6 +33,7 @@ from tests.web.test_real_agent import (  # noqa: F401
     test_real_agent_when_restarted_then_run_continues_exactly_as_without_restart,
 )
 from tests.web.test_restart import *  # noqa: F403
+from tests.web.test_runs import *  # noqa: F403
 from tests.web.test_store import (  # noqa: F401
     engine,
     test_migrations_when_applied_then_schema_matches_models,
@@ -178,8 +179,8 @@ async def test_services_when_two_robots_on_one_postgresql_store_then_separate_ru
         for service, times in ((kitchen, 3), (garden, 1)):
             for _ in range(times):
                 await service.client.post(service.url("step"), json={})
-        k = (await kitchen.client.get(service.url("get_runner"))).json()
-        g = (await garden.client.get(service.url("get_runner"))).json()
+        k = (await kitchen.client.get(kitchen.url("get_runner"))).json()
+        g = (await garden.client.get(garden.url("get_runner"))).json()
         assert (k["robot"], k["tick"], g["robot"], g["tick"]) == ("kitchen", 3, "garden", 1)
         assert k["run_id"] != g["run_id"]
     async with start_service(make_settings(robot="kitchen", seed=1)) as kitchen:

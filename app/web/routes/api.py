@@ -2,8 +2,19 @@
 
 from fastapi import APIRouter
 
-from app.web.routes import behaviours, events, goals, health, history, network, runner, tags, world
+from app.web.routes import (
+    behaviours,
+    events,
+    goals,
+    health,
+    history,
+    network,
+    runner,
+    runs,
+    tags,
+    world,
+)
 
 api_router = APIRouter()
-for module in (goals, behaviours, network, world, history, tags, runner, events, health):
+for module in (goals, behaviours, network, world, history, runs, tags, runner, events, health):
     api_router.include_router(module.router)

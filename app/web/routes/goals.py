@@ -21,7 +21,7 @@ from app.store import repository
 from app.web import commands
 from app.web.commands import CommandNotSavedError, GoalNotFoundError, StaleGoalError
 from app.web.convert import goal_view
-from app.web.deps import RunnerDep, SessionDep
+from app.web.deps import RunIdDep, RunnerDep, SessionDep
 from app.web.runner import Runner
 from app.web.schemas import GoalApprove, GoalOut, GoalUpdate
 
@@ -59,19 +59,19 @@ def parse_if_match(value: str | None) -> int | None:
 
 
 @router.get("", response_model=list[GoalOut])
-def list_goals(runner: RunnerDep, session: SessionDep, response: Response) -> list[dict[str, Any]]:
-    """Every goal of the current run, in the order learned."""
-    goals = [goal_view(row) for row in repository.list_goals(session, run_id=runner.run_id)]
+def list_goals(run_id: RunIdDep, session: SessionDep, response: Response) -> list[dict[str, Any]]:
+    """Every goal of the current run (or of ``?run=``), in the order learned."""
+    goals = [goal_view(row) for row in repository.list_goals(session, run_id=run_id)]
     response.headers["ETag"] = list_etag(goals)
     return goals
 
 
 @router.get("/{goal_id}", response_model=GoalOut, responses={404: {}})
 def get_goal(
-    goal_id: int, runner: RunnerDep, session: SessionDep, response: Response
+    goal_id: int, run_id: RunIdDep, session: SessionDep, response: Response
 ) -> dict[str, Any]:
     """One goal; its `ETag` is its version."""
-    row = repository.get_goal(session, run_id=runner.run_id, goal_id=goal_id)
+    row = repository.get_goal(session, run_id=run_id, goal_id=goal_id)
     if row is None:
         raise HTTPException(status.HTTP_404_NOT_FOUND, f"no goal with id {goal_id}")
     response.headers["ETag"] = etag(row.version)

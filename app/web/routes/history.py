@@ -1,4 +1,12 @@
-"""The tick history of the current run, as JSON pages or as one CSV file.
+"""The tick history of the current run (or of any stored run, ``?run=``), as JSON pages or
+as one CSV file.
+
+``GET /api/history?after=N&limit=M`` pages through the ticks after N. The body stays a
+plain list (existing clients keep working); when more ticks follow the page, the answer
+carries the next page's address as ``Link: </api/history?after=T&limit=M>; rel="next"``
+(RFC 8288) and its cursor as ``X-Next-Cursor: T``, T the page's last tick (the cursor is
+the ``after`` of the next page). Without them the page reached the newest stored tick; a
+live run's later ticks are read with ``after`` = the last tick seen.
 
 ``GET /api/history/window?last=N`` gives the last N ticks in columns (one array per
 behaviour, names once), about a third of the JSON of the same ticks as items: what the
@@ -16,13 +24,13 @@ import io
 from collections.abc import Iterator
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Query
+from fastapi import APIRouter, Query, Request, Response
 from fastapi.responses import StreamingResponse
 
 from app.settings import SQLITE_INT_MAX, SQLITE_INT_MIN
 from app.store import repository
 from app.store.models import TickRow
-from app.web.deps import RunnerDep, ServiceDep, SessionDep
+from app.web.deps import RunIdDep, ServiceDep, SessionDep
 from app.web.schemas import HistoryItem, HistoryWindow
 
 router = APIRouter(prefix="/api", tags=["history"])
@@ -41,9 +49,33 @@ def history_item(row: TickRow) -> dict[str, Any]:
     }
 
 
-@router.get("/history", response_model=list[HistoryItem])
+NEXT_CURSOR_HEADER = "X-Next-Cursor"
+
+
+@router.get(
+    "/history",
+    response_model=list[HistoryItem],
+    responses={
+        200: {
+            "headers": {
+                "Link": {
+                    "description": 'the next page, `<…?after=T&limit=M>; rel="next"`, when '
+                    "more ticks follow",
+                    "schema": {"type": "string"},
+                },
+                NEXT_CURSOR_HEADER: {
+                    "description": "the next page's `after` (this page's last tick)",
+                    "schema": {"type": "integer"},
+                },
+            }
+        }
+    },
+)
 def get_history(
-    runner: RunnerDep,
+    request: Request,
+    response: Response,
+    *,
+    run_id: RunIdDep,
     service: ServiceDep,
     session: SessionDep,
     after: Annotated[
@@ -59,9 +91,16 @@ def get_history(
         ),
     ] = DEFAULT_LIMIT,
 ) -> list[dict[str, Any]]:
-    """Ticks of the current run after `after`, oldest first."""
+    """Ticks of the run after `after`, oldest first; `Link` / `X-Next-Cursor` name the
+    next page when there is one."""
     limit = min(limit, service.settings.history.page_limit)
-    rows = repository.ticks_after(session, run_id=runner.run_id, after=after, limit=limit)
+    rows = repository.ticks_after(session, run_id=run_id, after=after, limit=limit + 1)
+    if len(rows) > limit:
+        rows = rows[:limit]
+        cursor = rows[-1].tick
+        following = request.url.include_query_params(after=cursor, limit=limit)
+        response.headers["Link"] = f'<{following.path}?{following.query}>; rel="next"'
+        response.headers[NEXT_CURSOR_HEADER] = str(cursor)
     return [history_item(row) for row in rows]
 
 
@@ -95,7 +134,7 @@ def history_window(rows: list[TickRow]) -> dict[str, Any]:
 
 @router.get("/history/window", response_model=HistoryWindow)
 def get_history_window(
-    runner: RunnerDep,
+    run_id: RunIdDep,
     service: ServiceDep,
     session: SessionDep,
     last: Annotated[
@@ -104,7 +143,7 @@ def get_history_window(
 ) -> dict[str, Any]:
     """The last `last` ticks of the current run as columns, oldest first."""
     last = min(last, service.settings.history.page_limit)
-    return history_window(repository.last_ticks(session, run_id=runner.run_id, count=last))
+    return history_window(repository.last_ticks(session, run_id=run_id, count=last))
 
 
 def _cell(value: str | None) -> str:
@@ -150,11 +189,11 @@ def _csv_lines(service: ServiceDep, run_id: int) -> Iterator[str]:
     response_class=StreamingResponse,
     responses={200: {"content": {"text/csv": {}}, "description": "the tick history as CSV"}},
 )
-def get_history_csv(runner: RunnerDep, service: ServiceDep) -> StreamingResponse:
-    """The whole tick history of the current run as CSV."""
-    filename = f"dbn-run-{runner.run_id}-history.csv"
+def get_history_csv(run_id: RunIdDep, service: ServiceDep) -> StreamingResponse:
+    """The whole tick history of the run as CSV."""
+    filename = f"dbn-run-{run_id}-history.csv"
     return StreamingResponse(
-        _csv_lines(service, runner.run_id),
+        _csv_lines(service, run_id),
         media_type="text/csv; charset=utf-8",
         headers={"Content-Disposition": f'attachment; filename="{filename}"'},
     )

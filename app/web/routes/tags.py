@@ -12,17 +12,16 @@ from fastapi import APIRouter
 
 from app.agent.tags import KnownName, name_warnings, tag_names
 from app.store import repository
-from app.web.deps import RunnerDep, SessionDep
+from app.web.deps import RunIdDep, SessionDep
 from app.web.schemas import TagOut
 
 router = APIRouter(prefix="/api/tags", tags=["tags"])
 
 
 @router.get("", response_model=list[TagOut])
-def list_tags(runner: RunnerDep, session: SessionDep) -> list[dict[str, Any]]:
-    """Every tag read, oldest first; a rejected tag carries its human-readable reason,
-    and any tag its look-alike ``warnings``."""
-    run_id = runner.run_id
+def list_tags(run_id: RunIdDep, session: SessionDep) -> list[dict[str, Any]]:
+    """Every tag read (in the current run or ``?run=``), oldest first; a rejected tag
+    carries its human-readable reason, and any tag its look-alike ``warnings``."""
     known = [
         KnownName(row.name, "goal", row.source_tag)
         for row in repository.list_goals(session, run_id=run_id)
