@@ -12,8 +12,9 @@ disposes the engine and releases the lock.
 The lifespan's state is `ServiceState` on ``app.state.service``.
 
 Requests pass, outermost first: `SecurityHeaders` (headers on every response),
-``TrustedHostMiddleware`` (Host names of `Settings.trusted_hosts`, 400 otherwise) and
-`RequestGuard` (token, CSRF and body-size checks); see `app.web.security`. On a
+`TrustedHosts` (Host names of `Settings.trusted_hosts`, 400 otherwise) and
+`RequestGuard` (token, CSRF and body-size checks); see `app.web.security`. Every error
+answer is an RFC 9457 problem (`app.web.errors`). On a
 non-loopback bind the lifespan resolves the access token after the migrations (and
 hands a newly generated one, once, to `on_new_token`, which prints its login URL).
 """
@@ -28,7 +29,7 @@ from contextlib import asynccontextmanager
 from fastapi import FastAPI
 from fastapi.exceptions import RequestValidationError
 from fastapi.staticfiles import StaticFiles
-from starlette.middleware.trustedhost import TrustedHostMiddleware
+from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from app import __version__
 from app.settings import Settings, get_settings
@@ -37,11 +38,24 @@ from app.store.lock import WriterLock, writer_lock
 from app.store.migrate import upgrade
 from app.web.broadcaster import Broadcaster
 from app.web.deps import ServiceState
-from app.web.errors import validation_error_handler
+from app.web.errors import (
+    ProblemError,
+    http_error_handler,
+    internal_error_handler,
+    problem_error_handler,
+    validation_error_handler,
+)
 from app.web.routes import docs, login, pages
 from app.web.routes.api import api_router
 from app.web.runner import AgentFactory, Runner
-from app.web.security import AccessGate, RequestGuard, SecurityHeaders, login_url, resolve_token
+from app.web.security import (
+    AccessGate,
+    RequestGuard,
+    SecurityHeaders,
+    TrustedHosts,
+    login_url,
+    resolve_token,
+)
 
 logger = logging.getLogger(__name__)
 
@@ -115,9 +129,11 @@ def create_app(
     )
     app.state.access = gate
     app.add_exception_handler(RequestValidationError, validation_error_handler)
+    app.add_exception_handler(StarletteHTTPException, http_error_handler)
+    app.add_exception_handler(ProblemError, problem_error_handler)
+    app.add_exception_handler(Exception, internal_error_handler)
     app.add_middleware(RequestGuard, gate=gate, max_body_bytes=settings.max_body_bytes)
-    hosts = settings.trusted_hosts()
-    app.add_middleware(TrustedHostMiddleware, allowed_hosts=hosts, www_redirect=False)
+    app.add_middleware(TrustedHosts, hosts=settings.trusted_hosts())
     app.add_middleware(SecurityHeaders)
     app.include_router(api_router)
     app.include_router(pages.router)

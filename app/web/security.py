@@ -15,8 +15,10 @@ the token is printed once, as a login URL. Tokens are compared as SHA-256 digest
 ``fetch(..., {mode: "no-cors"})`` cannot send that type without a CORS preflight, which
 this service never grants) and must come from this origin: an ``Origin`` header, when
 present, must equal the request's own scheme and host, and ``Sec-Fetch-Site:
-cross-site`` is refused (403). ``TrustedHostMiddleware`` (wired in `app.web.app`) serves
-only the Host names of `Settings.trusted_hosts`, so a rebound DNS name gets 400.
+cross-site`` is refused (403). `TrustedHosts` (wired in `app.web.app`) serves only the
+Host names of `Settings.trusted_hosts`, so a rebound DNS name gets 400.
+
+Every refusal here is an RFC 9457 problem (``application/problem+json``, `app.web.errors`).
 
 **Limits.** A body larger than ``max_body_bytes`` (64 KiB) gets 413 before anything
 parses it: by its ``Content-Length``, and for a chunked body by counting while it is
@@ -45,6 +47,7 @@ from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from app.settings import Settings
 from app.store import access as stored
+from app.web.errors import PROBLEM_MEDIA_TYPE, problem_body
 
 TOKEN_COOKIE: Final = "dbn_token"
 """The cookie the GUI's login sets (HttpOnly, SameSite=Strict)."""
@@ -157,21 +160,67 @@ def _media_type(headers: Headers) -> str:
 
 
 async def _refuse(
-    send: Send, status: int, message: str, extra: Iterable[tuple[bytes, bytes]] = ()
+    send: Send,
+    status: int,
+    message: str,
+    extra: Iterable[tuple[bytes, bytes]] = (),
+    *,
+    scope: Scope | None = None,
 ) -> None:
-    body = json.dumps({"detail": message}).encode()
+    instance = None if scope is None else str(scope.get("path", ""))[:200]
+    body = json.dumps(problem_body(status, message, instance=instance)).encode()
     await send(
         {
             "type": "http.response.start",
             "status": status,
             "headers": [
-                (b"content-type", b"application/json"),
+                (b"content-type", PROBLEM_MEDIA_TYPE.encode()),
                 (b"content-length", str(len(body)).encode()),
                 *extra,
             ],
         }
     )
     await send({"type": "http.response.body", "body": body})
+
+
+def _host_name(header: str) -> str:
+    """The name of a Host header, without its port (an IPv6 literal keeps its brackets)."""
+    value = header.strip().lower()
+    if value.startswith("["):
+        return value[: value.find("]") + 1] if "]" in value else value
+    return value.rsplit(":", 1)[0] if value.count(":") == 1 else value
+
+
+class TrustedHosts:
+    """ASGI middleware: answer only requests whose Host is one of `hosts` (400 problem
+    otherwise); ``*`` allows any, ``*.example.org`` any subdomain of example.org."""
+
+    def __init__(self, app: ASGIApp, *, hosts: Iterable[str]) -> None:
+        self.app = app
+        self.hosts = [host.lower() for host in hosts]
+
+    def allows(self, name: str) -> bool:
+        return any(
+            pattern in ("*", name) or (pattern.startswith("*.") and name.endswith(pattern[1:]))
+            for pattern in self.hosts
+        )
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] not in ("http", "websocket"):
+            await self.app(scope, receive, send)
+            return
+        name = _host_name(Headers(scope=scope).get("host", ""))
+        if not self.allows(name):
+            shown = name[:80] or "(none)"
+            await _refuse(
+                send,
+                400,
+                f"the Host {shown!r} is not a name this service answers to "
+                "(DBN_ALLOWED_HOSTS lists them)",
+                scope=scope,
+            )
+            return
+        await self.app(scope, receive, send)
 
 
 class RequestGuard:
@@ -195,12 +244,16 @@ class RequestGuard:
                 "a token is required: send 'Authorization: Bearer <token>' or open the "
                 "login URL printed when the service started",
                 [(b"www-authenticate", b"Bearer")],
+                scope=scope,
             )
             return
         declared = headers.get("content-length")
         if declared is not None and (not declared.isdigit() or int(declared) > self.max_body_bytes):
             await _refuse(
-                send, 413, f"the request body may hold at most {self.max_body_bytes} bytes"
+                send,
+                413,
+                f"the request body may hold at most {self.max_body_bytes} bytes",
+                scope=scope,
             )
             return
         if method in STATE_CHANGING:
@@ -208,7 +261,9 @@ class RequestGuard:
             if headers.get("sec-fetch-site", "").lower() == "cross-site" or (
                 origin is not None and not _same_origin(origin, scope, headers)
             ):
-                await _refuse(send, 403, "a request from another site may not change anything")
+                await _refuse(
+                    send, 403, "a request from another site may not change anything", scope=scope
+                )
                 return
             if _media_type(headers) != "application/json":
                 await _refuse(
@@ -216,12 +271,16 @@ class RequestGuard:
                     415,
                     "a request that changes something must be JSON "
                     "('Content-Type: application/json'; send {} when there is nothing to say)",
+                    scope=scope,
                 )
                 return
             body = await self._read_body(receive)
             if body is None:
                 await _refuse(
-                    send, 413, f"the request body may hold at most {self.max_body_bytes} bytes"
+                    send,
+                    413,
+                    f"the request body may hold at most {self.max_body_bytes} bytes",
+                    scope=scope,
                 )
                 return
             receive = _replay(body, receive)

@@ -105,6 +105,8 @@ export class ApiError extends Error {
   }
 }
 
+/** The message of an error body's `detail` (a problem's sentence; a list of FastAPI-style
+ * validation items from an older service). */
 function describeDetail(detail) {
   if (typeof detail === "string") return detail;
   if (Array.isArray(detail)) {
@@ -152,6 +154,8 @@ export async function api(path, { method = "GET", body, headers = {} } = {}) {
     }
   }
   if (!response.ok) {
+    // An RFC 9457 problem: `detail` is the sentence to show; for invalid input it already
+    // names the failing fields ("motivation: Input should be …"), listed in `errors`.
     const detail = data && typeof data === "object" && "detail" in data ? data.detail : data;
     throw new ApiError(response.status, `${response.status}: ${describeDetail(detail)}`, data);
   }

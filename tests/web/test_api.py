@@ -64,8 +64,11 @@ async def test_patch_goal_when_motivation_invalid_then_422_naming_field(
     explore = await goal_id(service, "Explore")
     response = await service.client.patch(service.url("update_goal", goal_id=explore), json=body)
     assert response.status_code == 422
-    locations = [tuple(error["loc"]) for error in response.json()["detail"]]
-    assert any(loc[-1] in ("motivation", "motivaton") for loc in locations), locations
+    problem = response.json()
+    assert response.headers["content-type"] == "application/problem+json"
+    fields = [error["field"] for error in problem["errors"]]
+    assert any(field in ("motivation", "motivaton") for field in fields), fields
+    assert isinstance(problem["detail"], str) and problem["detail"].startswith(fields[0] + ": ")
 
 
 @pytest.mark.parametrize("literal", ["NaN", "Infinity", "-Infinity"])
@@ -77,7 +80,8 @@ async def test_patch_goal_when_motivation_not_finite_then_422(service: Any, lite
         headers={"content-type": "application/json"},
     )
     assert response.status_code == 422
-    assert response.json()["detail"][0]["loc"] == ["body", "motivation"]
+    error = response.json()["errors"][0]
+    assert (error["location"], error["field"]) == ("body", "motivation")
 
 
 @pytest.mark.parametrize("command", ["approve_goal", "cancel_goal", "restart_goal"])
@@ -206,7 +210,8 @@ async def test_runner_patch_when_tick_rate_invalid_then_422_naming_field(
 ) -> None:
     response = await service.client.patch(service.url("update_runner"), json={"tick_rate": rate})
     assert response.status_code == 422
-    assert response.json()["detail"][0]["loc"] == ["body", "tick_rate"]
+    error = response.json()["errors"][0]
+    assert (error["location"], error["field"]) == ("body", "tick_rate")
 
 
 async def test_reset_when_scenario_unknown_then_422_with_message(service: Any) -> None:
@@ -214,9 +219,9 @@ async def test_reset_when_scenario_unknown_then_422_with_message(service: Any) -
         service.url("reset"), json={"scenario": "no-such-scenario", "seed": 1}
     )
     assert response.status_code == 422
-    detail = response.json()["detail"][0]
-    assert detail["loc"] == ["body", "scenario"]
-    assert "no-such-scenario" in detail["msg"]
+    error = response.json()["errors"][0]
+    assert (error["location"], error["field"]) == ("body", "scenario")
+    assert "no-such-scenario" in error["message"]
 
 
 async def test_reset_when_scenario_is_a_file_not_offered_then_422(service: Any) -> None:
@@ -261,7 +266,7 @@ async def test_history_when_ticks_ran_then_pages_after_n(service: Any) -> None:
 async def test_history_when_query_invalid_then_422(service: Any, params: dict[str, Any]) -> None:
     response = await service.client.get(service.url("get_history"), params=params)
     assert response.status_code == 422
-    assert response.json()["detail"][0]["loc"][0] == "query"
+    assert response.json()["errors"][0]["location"] == "query"
 
 
 async def test_history_csv_when_ticks_ran_then_one_row_per_tick_with_energy_columns(

@@ -139,7 +139,9 @@ async def test_if_match_when_stale_then_412_with_current_goal_and_nothing_change
     assert first.status_code == 200
     stale = await service.client.patch(url, json={"motivation": 0.2}, headers={"If-Match": seen})
     assert stale.status_code == 412
-    current = stale.json()
+    assert stale.headers["content-type"] == "application/problem+json"
+    assert stale.json()["type"] == "/problems/stale-goal"
+    current = stale.json()["goal"]
     assert (current["motivation"], current["version"]) == (0.7, goal["version"] + 1)
     assert stale.headers["ETag"] == f'"{goal["version"] + 1}"'
     assert (await cake(service))["motivation"] == 0.7

@@ -2,11 +2,11 @@
 
 The imported test functions are the SQLite ones of test_store, test_api, test_restart,
 test_runs, test_goal_lifecycle and test_real_agent; here `database_url` is a fresh
-database of the session's PostgreSQL server (tests/postgres.py: a copy of a template migrated once), so
-they run unchanged against it. They skip with a message where no PostgreSQL server is
-installed. The tests below them check the PostgreSQL parts: the column types (JSONB, a
-64-bit seed), the advisory writer lock per robot, several robots in one store, and a
-real `dbn serve --db postgresql+psycopg://…`.
+database of the session's PostgreSQL server (tests/postgres.py: a copy of a template
+migrated once), so they run unchanged against it. They skip with a message where no
+PostgreSQL server is installed. The tests below them check the PostgreSQL parts: the
+column types (JSONB, a 64-bit seed), the advisory writer lock per robot, several robots
+in one store, and a real `dbn serve --db postgresql+psycopg://…`.
 """
 
 from __future__ import annotations

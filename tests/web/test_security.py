@@ -328,7 +328,7 @@ async def test_limit_when_422_on_large_input_then_echo_is_a_short_excerpt(servic
     )
     assert response.status_code == 422
     assert len(response.content) < 2_000
-    echoed = response.json()["detail"][0]["input"]
+    echoed = response.json()["errors"][0]["input"]
     assert echoed.startswith("yyy") and echoed.endswith("…") and len(echoed) <= 81
 
 

@@ -1,4 +1,6 @@
-"""``GET /docs``: Swagger UI from the vendored files in ``static/vendor/swagger-ui/``.
+"""``GET /docs``: Swagger UI from the vendored files in ``static/vendor/swagger-ui/``;
+``GET /problems/<name>``: what each of the service's problem types means (the ``type`` of
+an RFC 9457 error answer, `app.web.errors`).
 
 FastAPI's own docs page loads Swagger UI from a CDN (blank offline); this one serves the
 same page (`fastapi.openapi.docs.get_swagger_ui_html`) with local URLs. The page starts
@@ -12,10 +14,11 @@ from __future__ import annotations
 
 import secrets
 
-from fastapi import APIRouter, Request
+from fastapi import APIRouter, HTTPException, Request
 from fastapi.openapi.docs import get_swagger_ui_html
-from fastapi.responses import HTMLResponse
+from fastapi.responses import HTMLResponse, PlainTextResponse
 
+from app.web.errors import PROBLEM_TYPES
 from app.web.security import CONTENT_SECURITY_POLICY
 
 router = APIRouter(include_in_schema=False)
@@ -50,3 +53,12 @@ def docs(request: Request) -> HTMLResponse:
     return HTMLResponse(
         html, headers={"Content-Security-Policy": policy, "Cache-Control": "no-store"}
     )
+
+
+@router.get("/problems/{name}", name="problem_type", response_class=PlainTextResponse)
+def problem_type(name: str) -> PlainTextResponse:
+    """The title and meaning of one problem type."""
+    if name not in PROBLEM_TYPES:
+        raise HTTPException(404, f"no problem type {name[:80]!r}")
+    title, description = PROBLEM_TYPES[name]
+    return PlainTextResponse(f"{title}\n\n{description}\n")

@@ -22,6 +22,7 @@ from app.web import commands
 from app.web.commands import CommandNotSavedError, GoalNotFoundError, StaleGoalError
 from app.web.convert import goal_view
 from app.web.deps import RunIdDep, RunnerDep, SessionDep
+from app.web.errors import ProblemError
 from app.web.runner import Runner
 from app.web.schemas import GoalApprove, GoalOut, GoalUpdate
 
@@ -34,7 +35,7 @@ IfMatch = Annotated[
 RESPONSES: dict[int | str, dict[str, Any]] = {
     404: {},
     409: {},
-    412: {"model": GoalOut, "description": "stale If-Match: the current goal"},
+    412: {"description": "stale If-Match: a problem whose `goal` is the current goal"},
     503: {"description": "applied, but the store could not take it"},
 }
 
@@ -92,11 +93,14 @@ async def _command(
     except GoalNotFoundError:
         raise HTTPException(status.HTTP_404_NOT_FOUND, f"no goal with id {goal_id}") from None
     except StaleGoalError as error:
-        return JSONResponse(
-            error.goal,
-            status_code=status.HTTP_412_PRECONDITION_FAILED,
+        raise ProblemError(
+            status.HTTP_412_PRECONDITION_FAILED,
+            f"goal {goal_id} is at version {error.goal['version']} now, not the one "
+            "If-Match names; nothing was changed",
+            kind="stale-goal",
             headers={"ETag": etag(int(error.goal["version"]))},
-        )
+            goal=error.goal,
+        ) from None
     except ValueError as error:
         raise HTTPException(status.HTTP_409_CONFLICT, str(error)) from None
     except CommandNotSavedError as error:

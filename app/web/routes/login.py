@@ -10,8 +10,9 @@ from __future__ import annotations
 from typing import Annotated
 
 from fastapi import APIRouter, Query, Request
-from fastapi.responses import PlainTextResponse, RedirectResponse, Response
+from fastapi.responses import RedirectResponse, Response
 
+from app.web.errors import problem
 from app.web.security import TOKEN_COOKIE, AccessGate
 
 router = APIRouter(include_in_schema=False)
@@ -27,9 +28,10 @@ def login(request: Request, token: Annotated[str | None, Query(max_length=512)] 
     if gate.open:
         return RedirectResponse("/", status_code=303)
     if not gate.admits(token):
-        return PlainTextResponse(
-            "401: wrong or missing token; open the login URL printed when the service started",
-            status_code=401,
+        return problem(
+            401,
+            "wrong or missing token; open the login URL printed when the service started",
+            request=request,
         )
     assert token is not None
     response = RedirectResponse("/", status_code=303)
