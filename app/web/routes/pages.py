@@ -1,4 +1,4 @@
-"""The HTML pages of the GUI: goals, behaviour net, map and charts (issue 4, §3.5, §5.1.3).
+"""The HTML pages of the GUI: goals, behaviour net, map, charts and runs (issue 4, §3.5, §5.1.3).
 
 Each route renders one Jinja2 template from the `templates/` folder (`app.resources`); the pages
 are static shells whose modules in `static/js/` fetch the JSON API and follow the SSE
@@ -29,6 +29,7 @@ NAVIGATION: Final = (
     ("/network", "network", "Behaviour net"),
     ("/map", "map", "Map"),
     ("/charts", "charts", "Charts"),
+    ("/runs", "runs", "Runs"),
 )
 
 templates = Jinja2Templates(directory=TEMPLATES_DIR)
@@ -71,3 +72,9 @@ def map_page(request: Request) -> HTMLResponse:
 def charts_page(request: Request) -> HTMLResponse:
     """Energies and selected behaviour over time (figures 4-20, 5-3, 5-11)."""
     return _render(request, "charts", "Charts")
+
+
+@router.get("/runs", response_class=HTMLResponse, name="page_runs")
+def runs_page(request: Request) -> HTMLResponse:
+    """The store's robots and runs; any run opened read-only (``/runs?run=ID``)."""
+    return _render(request, "runs", "Runs")
