@@ -18,8 +18,8 @@ Runs are independent and each is reproducible from scenario, seed and parameters
 go to one `concurrent.futures.Executor` (`app.experiments.executors`: in this process, a
 process pool of `workers`, or a Dask cluster) with results identical seed by seed to a
 serial sweep. `optimum=False` skips the omniscient planner (`optimal_ticks` and the ratios are
-then null). A progress bar goes to `progress` (the CLI passes standard error only when it
-is a terminal).
+then null). A tqdm progress bar goes to `progress` (the CLI passes standard error only when
+it is a terminal, and not with ``--quiet``, so CI logs get no ``\r`` frames).
 """
 
 from __future__ import annotations
@@ -30,11 +30,11 @@ from collections.abc import Iterable
 from concurrent.futures import Executor
 from typing import Any, Literal, TextIO
 
+from tqdm import tqdm
+
 from app.experiments.executors import open_executor
 from app.experiments.grid_run import run_grid
 from app.scenarios.schema import ScenarioSpec
-
-BAR_WIDTH = 30
 
 
 def percentile(values: list[float], q: float) -> float | None:
@@ -45,14 +45,6 @@ def percentile(values: list[float], q: float) -> float | None:
     rank = (len(ordered) - 1) * q / 100
     low, high = math.floor(rank), math.ceil(rank)
     return ordered[low] + (ordered[high] - ordered[low]) * (rank - low)
-
-
-def progress_bar(done: int, total: int, stream: TextIO, label: str = "") -> None:
-    filled = BAR_WIDTH * done // total if total else BAR_WIDTH
-    stream.write(f"\r[{'#' * filled}{'.' * (BAR_WIDTH - filled)}] {done}/{total} {label}")
-    if done == total:
-        stream.write("\n")
-    stream.flush()
 
 
 AgentKind = Literal["network", "planner"]
@@ -127,10 +119,12 @@ def sweep(
             )
     jobs = [executor.submit(run_seed, spec, seed, ticks, optimum, agent_kind) for seed in seeds]
     runs: list[dict[str, Any]] = []
-    for job in jobs:
-        runs.append(job.result())
-        if progress is not None:
-            progress_bar(len(runs), len(seeds), progress, spec.name)
+    with tqdm(
+        total=len(seeds), file=progress, desc=spec.name, unit="run", disable=progress is None
+    ) as bar:
+        for job in jobs:
+            runs.append(job.result())
+            bar.update(1)
     wins = [r for r in runs if r["success"]]
     judged = [r for r in runs if r["motivation_order"] is not None]
     win_ticks = [float(r["ticks"]) for r in wins]
