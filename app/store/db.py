@@ -1,9 +1,11 @@
-"""Engine and session factories for the store.
+"""Engine and session factories for the store (SQLite or PostgreSQL).
 
 SQLite (the embedded default) gets, on every new connection, write-ahead logging so the
 web handlers read while the tick loop writes, a busy timeout instead of immediate
 "database is locked" errors, and foreign keys. An in-memory URL shares one connection
-(`StaticPool`) so every session sees the same database.
+(`StaticPool`) so every session sees the same database. Other backends (PostgreSQL,
+``postgresql+psycopg://``) get none of that, only a pool that checks a connection before
+handing it out.
 """
 
 from __future__ import annotations
@@ -22,7 +24,8 @@ def make_engine(url: str) -> Engine:
     """An engine for `url`; SQLite connections get WAL, busy_timeout and foreign keys."""
     parsed = make_url(url)
     if parsed.get_backend_name() != "sqlite":
-        return create_engine(url)
+        # a server may restart under a long-running service: test pooled connections first
+        return create_engine(url, pool_pre_ping=True)
     memory = parsed.database in (None, "", ":memory:")
     kwargs: dict[str, Any] = {"connect_args": {"check_same_thread": False}}
     if memory:

@@ -29,13 +29,14 @@ import os
 import time
 import zlib
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Final
 
 from sqlalchemy import Connection, Engine, create_engine, text
 from sqlalchemy.engine import make_url
+from sqlalchemy.exc import SQLAlchemyError
 from sqlalchemy.pool import NullPool
 
 from app.store.models import DEFAULT_ROBOT
@@ -158,9 +159,18 @@ class WriterLock:
         """Give the lock up (idempotent); the file stays, empty, for the next holder."""
         if self._connection is not None:
             connection, self._connection = self._connection, None
+            # unlock explicitly: closing the connection releases the lock too, but only once
+            # the server has noticed, after this returned (a next holder in this very
+            # process would then be refused); a lost connection has lost the lock already
             try:
-                connection.close()  # ending the session releases its advisory locks
+                with suppress(SQLAlchemyError):
+                    connection.execute(
+                        text("SELECT pg_advisory_unlock(:k1, :k2)"),
+                        {"k1": ADVISORY_NAMESPACE, "k2": robot_key(self.robot)},
+                    )
+                    connection.commit()
             finally:
+                connection.close()
                 if self._engine is not None:
                     self._engine.dispose()
                 self._engine = None
