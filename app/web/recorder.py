@@ -310,6 +310,7 @@ class Recorder:
                 seed=seed,
                 require_approval=self.settings.require_approval,
                 snapshot=agent.snapshot(),
+                robot=self.settings.robot,
             )
             adopted = self._mirror(session, Adopted(run.id, scenario, seed, spec, agent, 0))
         logger.info("started run %d (%s, seed %d)", adopted.run_id, scenario, seed)
@@ -341,6 +342,7 @@ class Recorder:
                 origin_run_id=origin_run_id,
                 origin_tick=origin_tick,
                 overrides=overrides,
+                robot=self.settings.robot,
             )
             adopted = self._mirror(session, Adopted(run.id, scenario, seed, spec, agent, tick))
         logger.info(
@@ -360,7 +362,7 @@ class Recorder:
 
     def _continue_run(self) -> Adopted | None:
         with self.sessions() as session:
-            run = repository.latest_run(session)
+            run = repository.latest_run(session, robot=self.settings.robot)
             if run is None or run.snapshot is None or self._wants_new_run(run.scenario, run.seed):
                 return None
             run_id, scenario, seed, tick, snapshot, overrides = (

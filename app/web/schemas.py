@@ -66,6 +66,7 @@ class RunnerOut(BaseModel):
     seed: int
     tick_rate: float
     run_id: int
+    robot: str = Field(description="the robot this service drives (`dbn serve --robot`)")
     scenarios: list[str]
 
 
@@ -107,6 +108,34 @@ class HistoryWindow(BaseModel):
     selected: list[int | None]
     energies: dict[str, list[float | None]]
     goal_changes: list[dict[str, Any]]
+
+
+class RunOut(BaseModel):
+    """A run of the store: robot, scenario, seed and its stored history's extent."""
+
+    id: int
+    robot: str
+    scenario: str
+    seed: int
+    created: str
+    updated: str
+    first_tick: int | None = Field(description="oldest stored tick (older ones pruned)")
+    last_tick: int | None
+    ticks: int = Field(description="stored ticks")
+    current: bool = Field(description="the run this service drives (the others are read-only)")
+    origin_run_id: int | None = Field(None, description="the run it was forked from")
+    origin_tick: int | None = Field(None, description="the origin's tick the fork re-decided first")
+    overrides: dict[str, Any] | None = Field(
+        None, description="what the fork changed: params, options, motivations"
+    )
+
+
+class RobotOut(BaseModel):
+    """A robot of the store with its number of runs."""
+
+    name: str
+    runs: int
+    current: bool = Field(description="the robot this service drives")
 
 
 class TagOut(BaseModel):

@@ -67,7 +67,8 @@ async function show(side, run) {
 }
 
 async function load() {
-  const { current, runs } = await api("/api/runs");
+  const runs = await api("/api/runs?limit=1000");
+  const current = (runs.find((r) => r.current) || {}).id;
   const byId = new Map(runs.map((r) => [r.id, r]));
   for (const side of ["left", "right"]) {
     clear(selects[side]);

@@ -171,7 +171,7 @@ async def test_fork_when_past_tick_changed_then_new_current_run_with_origin_and_
         assert first["threshold"] == pytest.approx(12 * 0.9 ** (first["iterations"] - 1))
         assert (await client.get("/api/ticks/101?run=1")).json() == original
         assert (await client.get("/api/ticks/100")).status_code == 404  # not a tick of run 2
-        runs = {r["id"]: r for r in (await client.get("/api/runs")).json()["runs"]}
+        runs = {r["id"]: r for r in (await client.get("/api/runs")).json()}
         assert runs[2]["origin_run_id"] == 1 and runs[2]["overrides"]["params"] == {"theta": 12}
         window = (await client.get("/api/history/window?last=500")).json()
         assert window["ticks"] == list(range(101, 111))

@@ -1,4 +1,4 @@
-"""The HTML pages of the GUI: goals, behaviour net, map and charts (issue 4, §3.5, §5.1.3).
+"""The HTML pages of the GUI: goals, behaviour net, map, charts and runs (issue 4, §3.5, §5.1.3).
 
 Each route renders one Jinja2 template from the `templates/` folder (`app.resources`); the pages
 are static shells whose modules in `static/js/` fetch the JSON API and follow the SSE
@@ -30,6 +30,7 @@ NAVIGATION: Final = (
     ("/map", "map", "Map"),
     ("/charts", "charts", "Charts"),
     ("/compare", "compare", "Compare"),
+    ("/runs", "runs", "Runs"),
 )
 
 templates = Jinja2Templates(directory=TEMPLATES_DIR)
@@ -78,3 +79,9 @@ def charts_page(request: Request) -> HTMLResponse:
 def compare_page(request: Request) -> HTMLResponse:
     """Two runs' energy charts side by side (a fork and its origin)."""
     return _render(request, "compare", "Compare")
+
+
+@router.get("/runs", response_class=HTMLResponse, name="page_runs")
+def runs_page(request: Request) -> HTMLResponse:
+    """The store's robots and runs; any run opened read-only (``/runs?run=ID``)."""
+    return _render(request, "runs", "Runs")

@@ -4,7 +4,7 @@
 with a change and answers in the shape of ``GET /api/ticks/{tick}``;
 ``POST /api/whatif/motivation`` searches the motivation a goal needs for a behaviour to
 win; ``POST /api/runs/fork`` starts a new run from a past tick with a change and makes it
-the current one; ``GET /api/runs`` lists the runs with their origins (`app.web.whatif`).
+the current one (``GET /api/runs`` lists the runs with their origins).
 """
 
 from __future__ import annotations
@@ -16,9 +16,8 @@ from fastapi import APIRouter, HTTPException
 from pydantic import BaseModel, ConfigDict, Field
 
 from app.settings import SQLITE_INT_MAX
-from app.store.models import Run
 from app.web import whatif
-from app.web.deps import RunnerDep, ServiceDep, SessionDep
+from app.web.deps import RunnerDep, ServiceDep
 
 router = APIRouter(prefix="/api", tags=["what-if"])
 
@@ -112,25 +111,3 @@ async def post_fork(body: ForkIn, service: ServiceDep, runner: RunnerDep) -> dic
         runner.publisher.runner_changed()
     await runner.publisher.snapshot_to_all()
     return {**runner.status(), "origin_run_id": state.run_id, "origin_tick": state.tick}
-
-
-def run_view(run: Run) -> dict[str, Any]:
-    return {
-        "id": run.id,
-        "scenario": run.scenario,
-        "seed": run.seed,
-        "tick": run.tick,
-        "origin_run_id": run.origin_run_id,
-        "origin_tick": run.origin_tick,
-        "overrides": run.overrides,
-        "created": run.created.isoformat(),
-    }
-
-
-@router.get("/runs")
-def get_runs(session: SessionDep, runner: RunnerDep) -> dict[str, Any]:
-    """Every run in the store, newest first, with where forks came from."""
-    from sqlalchemy import select
-
-    rows = session.scalars(select(Run).order_by(Run.id.desc()).limit(1000))
-    return {"current": runner.run_id, "runs": [run_view(row) for row in rows]}
