@@ -87,9 +87,9 @@ async def test_post_breakpoint_when_invalid_then_422_naming_the_field(
         response = await client.post("/api/breakpoints", json=body)
         listed = (await client.get("/api/breakpoints")).json()
     assert response.status_code == 422
-    error = response.json()["detail"][0]
-    assert error["loc"] == where
-    assert message in error["msg"]
+    error = response.json()["errors"][0]
+    assert [error["location"], *(error["field"].split(".") if error["field"] else [])] == where
+    assert message in error["message"]
     assert listed == []
 
 
@@ -144,7 +144,10 @@ async def test_forbid_and_force_over_http_change_the_selection_and_the_tick_reco
         release = await client.post(f"/api/behaviours/{EXPLORE}/release", json={})
         release_again = await client.post(f"/api/behaviours/{EXPLORE}/release", json={})
     assert (bad.status_code, not_int.status_code) == (422, 422)
-    assert bad.json()["detail"][0]["loc"] == ["body", "ticks"]
+    assert (bad.json()["errors"][0]["location"], bad.json()["errors"][0]["field"]) == (
+        "body",
+        "ticks",
+    )
     assert forbid.status_code == 200
     assert forbid.json()["forbidden"] == [{"behaviour": EXPLORE, "ticks": 2}]
     # the only behaviour the robot knows at the start is forbidden: it waits
