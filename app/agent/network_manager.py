@@ -375,7 +375,7 @@ class BehaviourNetworkManager:
         for record in self.behaviours.values():
             if record.source == source:
                 b = record.behaviour
-                out += [*b.preconditions, *b.add, *b.delete]
+                out += [*b.precondition_names, *b.add, *b.delete]
         out += [g.condition for g in self.goals.values() if g.source == source]
         return out
 
@@ -416,7 +416,7 @@ class BehaviourNetworkManager:
 def behaviour_data(behaviour: Behaviour, source: str | None) -> dict[str, Any]:
     return {
         "name": behaviour.name,
-        "preconditions": list(behaviour.preconditions),
+        "preconditions": behaviour.precondition_data(),
         "add": list(behaviour.add),
         "delete": list(behaviour.delete),
         "action": dict(behaviour.action) if behaviour.action is not None else None,

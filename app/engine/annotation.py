@@ -34,7 +34,8 @@ def annotate_active(
     """Replace in `links` every link that carries goals by a copy carrying them (fig. 4-4).
 
     goals(T) ∋ Y for each goal link Y → T; goals(B) ⊇ goals(A) for each active
-    predecessor link A → B, i.e. for each other B adding a false precondition of A.
+    predecessor link A → B, i.e. for each other B adding a false precondition of A
+    (an alternative of an OR entry only while no alternative is true).
     The links of behaviour A lie in links[starts[A]:starts[A + 1]]: environment,
     predecessor and conflictor links there carry goals(A); successor links (the runs in
     `successor_runs`) carry goals(target). A depth-first walk per goal that stops at
@@ -53,8 +54,8 @@ def annotate_active(
             elif goal in carried:
                 continue
             carried.add(goal)
-            for x, achievers in helpers[node]:
-                if x not in true:
+            for x, achievers, entry in helpers[node]:
+                if x not in true and (entry is None or entry.isdisjoint(true)):
                     frontier.extend(achievers)
     served: dict[int, frozenset[str]] = {}
     shared: dict[frozenset[str], frozenset[str]] = {}

@@ -9,7 +9,12 @@ iteration is a few array operations:
 
     α' = α + e + Σ_spread c·α(source) − Σ_conflict taken,   α(t) = norm_π(α')
 
-with e the external input per behaviour. Link objects are made only when something
+with e the external input per behaviour. OR preconditions (`links`, (OR-1)–(OR-3)): each
+precondition row belongs to an entry (`LinkPool.pre_entry`); an entry is met when one of
+its rows is true, predecessor and successor rows are active while their entry is not met,
+and environment and conflictor rows are divided by t(e), the entry's rows giving input.
+Graded observations multiply an environment row by its proposition's degree. Link
+objects are made only when something
 reads them (`NetworkView.links`, `Decision.links`). The numbers are those of the python
 reference (`spreading.maes`) up to summation order (tests/engine/test_backends.py).
 """
@@ -19,7 +24,7 @@ from __future__ import annotations
 import threading
 from collections import OrderedDict
 from collections.abc import Iterator, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from itertools import chain
 from operator import attrgetter, itemgetter
 from typing import Any
@@ -52,6 +57,11 @@ class Pairs:
     prop: Ints
     fan: Ints
     fan_all: Ints
+    left_row: Ints
+    """The left row each link was made from (a precondition row for predecessor and
+    conflictor links)."""
+    right_row: Ints
+    """The right row (a precondition row for successor links)."""
 
 
 def _join(
@@ -60,18 +70,18 @@ def _join(
     """Every (x, y, p) with (x, p) a left row, (y, p) a right row and x ≠ y, in the order
     of the left rows, then of the right rows (the order `links.build_links` uses)."""
     order = np.argsort(right_prop, kind="stable")
-    right_sorted = right_owner[order]
     per_prop = np.bincount(right_prop, minlength=props)
     starts = np.cumsum(per_prop) - per_prop
     counts = per_prop[left_prop]
     rows = np.repeat(np.arange(len(left_prop)), counts)
     offsets = np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
-    target = right_sorted[starts[left_prop][rows] + offsets]
+    right_rows = order[starts[left_prop][rows] + offsets]
+    target = right_owner[right_rows]
     source = left_owner[rows]
     keep = source != target
     rows, source, target = rows[keep], source[keep], target[keep]
     fan = np.bincount(rows, minlength=len(left_prop))[rows]
-    return Pairs(source, target, left_prop[rows], fan, counts[rows])
+    return Pairs(source, target, left_prop[rows], fan, counts[rows], rows, right_rows[keep])
 
 
 @dataclass(frozen=True)
@@ -105,6 +115,12 @@ class LinkPool:
     pair_target: Ints
     pair_reverse: Ints
     """Per pair x → y, the pair y → x, or -1 when there is none."""
+    pre_entry: Ints = field(default_factory=lambda: np.zeros(0, np.int64))
+    """Per precondition row, its entry (numbered over all behaviours)."""
+    entry_owner: Ints = field(default_factory=lambda: np.zeros(0, np.int64))
+    """Per entry, its behaviour."""
+    alternatives: bool = False
+    """Whether some behaviour has an OR entry."""
     position: Mapping[str, int] = field(default_factory=dict)
     """Behaviour name → position."""
     by_name: Mapping[str, Behaviour] = field(default_factory=dict)
@@ -138,7 +154,25 @@ class LinkPool:
         )
         n = len(props)
         po, pp, ao, ap, do, dp = rows
+        entry_counts = np.fromiter(
+            (len(b.pre_entries) for b in behaviours), np.int64, len(behaviours)
+        )
+        entry_start = np.cumsum(entry_counts) - entry_counts
+        pre_entry = np.fromiter(
+            chain.from_iterable(
+                (int(entry_start[i]) + e for e in b.pre_entry) for i, b in enumerate(behaviours)
+            ),
+            np.int64,
+            len(pp),
+        )
+        entry_size = np.bincount(pre_entry, minlength=int(entry_counts.sum()))
         conflictor = _join(po, pp, do, dp, n)
+        predecessor = _join(po, pp, ao, ap, n)
+        if any(b.alternatives for b in behaviours):  # (OR-1): N = k(e) · #A(X)
+            k = entry_size[pre_entry[predecessor.left_row]]
+            predecessor = replace(
+                predecessor, fan=predecessor.fan * k, fan_all=predecessor.fan_all * k
+            )
         count = max(len(behaviours), 1)
         keys = conflictor.source * count + conflictor.target
         unique, conflict_pair = np.unique(keys, return_inverse=True)
@@ -151,7 +185,7 @@ class LinkPool:
             position={b.name: i for i, b in enumerate(behaviours)},
             by_name={b.name: b for b in behaviours},
             props=props,
-            pre_count=np.bincount(po, minlength=len(behaviours)),
+            pre_count=entry_counts,
             add_count=np.bincount(ao, minlength=len(behaviours)),
             delete_count=np.bincount(do, minlength=len(behaviours)),
             pre_owner=po,
@@ -160,13 +194,16 @@ class LinkPool:
             environment_fan=np.bincount(pp, minlength=n)[pp],
             adders=_groups(ao, ap, n),
             deleters=_groups(do, dp, n),
-            predecessor=_join(po, pp, ao, ap, n),
+            predecessor=predecessor,
             successor=_join(ao, ap, po, pp, n),
             conflictor=conflictor,
             conflict_pair=conflict_pair.reshape(-1),
             pair_source=unique // count,
             pair_target=unique % count,
             pair_reverse=np.where(found, where, -1),
+            pre_entry=pre_entry,
+            entry_owner=np.repeat(everyone, entry_counts),
+            alternatives=any(b.alternatives for b in behaviours),
         )
 
     @classmethod
@@ -200,8 +237,21 @@ class LinkPool:
         if common:
             found = itemgetter(*common)(props)
             truth[list(found) if len(common) > 1 else [found]] = True
-        unmet = np.bincount(self.pre_owner[~truth[self.pre_prop]], minlength=len(self.names))
-        return ActiveState(self, state, truth, unmet == 0)
+        degree: Floats | None = None
+        if state.degrees:
+            degree = truth.astype(np.float64)
+            for key, d in state.degrees.items():
+                p = props.get(key)
+                if p is not None:
+                    degree[p] = d
+        met: Bools | None = None
+        if self.alternatives:
+            entries = len(self.entry_owner)
+            met = np.bincount(self.pre_entry[truth[self.pre_prop]], minlength=entries) > 0
+            unmet = np.bincount(self.entry_owner[~met], minlength=len(self.names))
+        else:
+            unmet = np.bincount(self.pre_owner[~truth[self.pre_prop]], minlength=len(self.names))
+        return ActiveState(self, state, truth, unmet == 0, met, degree)
 
 
 @dataclass(frozen=True)
@@ -241,7 +291,12 @@ class ActiveState:
     truth: Bools
     """Per proposition: true in the state."""
     executable: Bools
-    """Per behaviour: every precondition true (§2.2.4.2.3)."""
+    """Per behaviour: every precondition entry holds (§2.2.4.2.3)."""
+    entry_met: Bools | None = None
+    """Per entry: one of its rows true (None when no behaviour has an OR entry: then a
+    row's entry is met exactly when its proposition is true)."""
+    degree: Floats | None = None
+    """Per proposition: 1 true, d partly true, 0 false (None without graded observations)."""
 
     def executable_names(self) -> frozenset[str]:
         chosen = np.flatnonzero(self.executable).tolist()
@@ -353,10 +408,22 @@ def _make_plan(
     pool, truth = active.pool, active.truth
     static = _static(pool, params, options)
     count = len(pool.names)
-    # Environment X → A per true precondition: φ·f(M = #pre(A)) / N · w(A).
-    env_rows = np.flatnonzero(truth[pool.pre_prop])
+    # Environment X → A per true precondition: φ·f(M = #pre(A)) / N · w(A), times the
+    # degree d(X) and divided by t(e) (OR-2) for OR entries and graded observations.
+    degree = active.degree
+    if degree is None:
+        env_rows = np.flatnonzero(truth[pool.pre_prop])
+    else:
+        env_rows = np.flatnonzero(degree[pool.pre_prop] > 0)
     env_target = pool.pre_owner[env_rows]
     env = static.environment[env_rows]
+    live: Ints | None = None
+    if pool.alternatives or degree is not None:
+        live = np.maximum(np.bincount(pool.pre_entry[env_rows], minlength=len(pool.entry_owner)), 1)
+        if degree is not None:
+            env = env * degree[pool.pre_prop[env_rows]]
+        if options.rule.by_n:
+            env = env / live[pool.pre_entry[env_rows]]
     if options.environment_weights:
         by_name = options.weights
         scale = np.array([by_name.get(name, 1.0) for name in pool.names])
@@ -366,8 +433,18 @@ def _make_plan(
     # Between behaviours: predecessor for a false precondition, successor from an
     # executable behaviour for a false added proposition, conflictor for a true one.
     pred, succ, con = pool.predecessor, pool.successor, pool.conflictor
-    pred_on = ~truth[pred.prop]
-    spread_on = np.concatenate([pred_on, ~truth[succ.prop] & active.executable[succ.source]])
+    met = active.entry_met
+    if met is None:
+        pred_on = ~truth[pred.prop]
+        succ_on = ~truth[succ.prop] & active.executable[succ.source]
+    else:  # an alternative's maker helps only while its entry is not met (OR-1, OR-3)
+        pred_on = ~met[pool.pre_entry[pred.left_row]]
+        succ_on = (
+            ~truth[succ.prop]
+            & active.executable[succ.source]
+            & ~met[pool.pre_entry[succ.right_row]]
+        )
+    spread_on = np.concatenate([pred_on, succ_on])
     spread_rows = np.flatnonzero(spread_on)
     con_rows = np.flatnonzero(truth[con.prop])
     if params.gamma == 0 and (len(spread_rows) or len(con_rows)):
@@ -388,6 +465,11 @@ def _make_plan(
             con_rows=con_rows,
             successor=static.successor,
         )
+    if live is not None and options.rule.by_n:  # (OR-2): N = t(e)·N(X) (+1 for x, "all")
+        base = _conflictor_fan(pool, options)[con_rows]
+        fan = con.fan[con_rows]
+        t = live[pool.pre_entry[con.left_row[con_rows]]]
+        c_coef = c_coef * (base / (fan * t + (base - fan)))
     pair_of = pool.conflict_pair[con_rows]
     pairs = len(pool.pair_source)
     pair_coefficient = np.bincount(pair_of, weights=c_coef, minlength=pairs).astype(np.float64)

@@ -197,7 +197,7 @@ def _families_of_links(view: NetworkView) -> _Families:
     for link, k in zip(view.links, keys, strict=True):
         behaviour = view.behaviours.get(link.target)
         if link.proposition is not None and behaviour is not None:
-            lists = {"pre": behaviour.pre_keys, "add": behaviour.add_keys}
+            lists = {"pre": behaviour.pre_entries, "add": behaviour.add_keys}
             lists["delete"] = behaviour.delete_keys
             m = len(lists[RECEIVER_LIST[link.type]])
         else:
@@ -334,6 +334,7 @@ def make_plan(view: NetworkView, params: Parameters, options: MaesOptions) -> Pl
     ext_amount = coefficients(inputs, inputs.fan, f.input_m)
     ext_links, ext_target = inputs.links, inputs.target
     goals = view.goals
+    degree = view.state.degree if view.state.degrees else None
     kept: list[int] = []
     for position, kind in enumerate(inputs.kind):
         if kind in (_GOAL_KIND, _PROTECTED_KIND):
@@ -344,8 +345,11 @@ def make_plan(view: NetworkView, params: Parameters, options: MaesOptions) -> Pl
                 ext_amount[position] *= goal.motivation
             if kind == _PROTECTED_KIND:
                 ext_amount[position] = -ext_amount[position]
-        elif weights:
-            ext_amount[position] *= weights.get(f.nodes[inputs.target[position]], 1.0)
+        else:
+            if weights:
+                ext_amount[position] *= weights.get(f.nodes[inputs.target[position]], 1.0)
+            if degree is not None:  # graded observations: φ·d(X)/(N·M)
+                ext_amount[position] *= degree(ext_links[position].source)
         kept.append(position)
     if len(kept) != len(ext_amount):
         ext_links = [ext_links[i] for i in kept]

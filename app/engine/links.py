@@ -9,6 +9,31 @@ Direction convention: energy (or inhibition) flows from `source` to `target`.
 - conflictor A → B: A needs X (true) and B would delete it; A inhibits B;
 - environment X → A, goal Y → A, protected goal Y → A.
 No behaviour links to itself.
+
+OR preconditions (§6.5.2, §7.3.3; `model.AnyOf`). Links are made per alternative X of an
+entry e of A exactly as for a plain precondition X, with the entry deciding activity:
+environment X → A and conflictor A → B for each true alternative X; predecessor A → B
+and successor B → A for an alternative X only while e does not hold (no alternative
+true: a maker of X cannot help A once another alternative is true). The energy split is
+carried by N, the fan-out each link is divided by (`LinkRows.fan`):
+
+    predecessor A → B for X ∈ e:        N = k(e) · #A(X)            (OR-1)
+    environment X → A, conflictor A → B: N = t(e) · N(X)             (OR-2)
+    successor B → A for X ∈ e:          N = #C(X), unchanged         (OR-3)
+
+with k(e) the entry's number of alternatives, t(e) the number of its alternatives that
+give environment input now (true, or partly true under graded observations), #A(X) the
+other behaviours adding X and N(X) the usual fan-out. So an entry weighs what one plain
+precondition weighs: A's backward energy for e is divided among its k alternatives (Maes'
+division by #A(p), the number of behaviours achieving p, becomes a division by k(e)·#A(X)),
+a holding entry feeds and protects A as one true precondition does, and a maker of any
+alternative gets the full successor share (it satisfies the whole entry). M, A's number of
+preconditions (Maes' #c(A)), counts entries, not alternatives. For a plain precondition
+k = t = 1: the rules are the binary network's.
+
+Graded observations: a proposition X that is only partly true (`WorldState.degree` in
+(0, 1)) is false for every rule above and also gets its environment link X → A, whose
+input the strategies multiply by the degree.
 """
 
 from __future__ import annotations
@@ -60,6 +85,9 @@ _Precondition = tuple[str, Link, int, _Segment | None, _Segment | None]
 """(X, environment link X → A, N of it, conflictor segment, predecessor segment)."""
 _Effect = tuple[str, _Segment]
 """(X, successor segment) for an added X that another behaviour needs."""
+_Guards = tuple[frozenset[str] | None, ...]
+"""Per target of a successor segment, its OR entry holding X (None: X is a plain
+precondition of it); the link is active only while that entry does not hold."""
 
 
 @dataclass(frozen=True)
@@ -95,10 +123,15 @@ class PropositionIndex:
     A is executable and X false)."""
     pool_size: int = 0
     """How many link objects `preconditions` and `effects` hold."""
-    helpers: tuple[tuple[tuple[str, tuple[int, ...]], ...], ...] = ()
-    """Per behaviour A, per precondition X some other behaviour adds: (X, their positions),
-    the predecessor links A has while X is false (for the goal walk of
-    `annotation.annotate_active`)."""
+    helpers: tuple[tuple[tuple[str, tuple[int, ...], frozenset[str] | None], ...], ...] = ()
+    """Per behaviour A, per precondition X some other behaviour adds: (X, their positions,
+    X's OR entry or None), the predecessor links A has while X is false and its entry does
+    not hold (for the goal walk of `annotation.annotate_active`)."""
+    entries: tuple[tuple[frozenset[str], ...] | None, ...] = ()
+    """Per behaviour, its precondition entries when one is an OR entry, else None."""
+    guards: tuple[tuple[_Guards | None, ...], ...] = ()
+    """Per behaviour, per entry of `effects`: the `_Guards` of the segment's targets, or
+    None when X is a plain precondition of every target."""
     annotated: dict[frozenset[str], dict[int, Link]] = field(
         default_factory=dict, repr=False, compare=False
     )
@@ -129,7 +162,7 @@ class PropositionIndex:
         empty: frozenset[str] = frozenset()
 
         def segment(
-            link_type: LinkType, i: int, others: tuple[int, ...], label: str
+            link_type: LinkType, i: int, others: tuple[int, ...], label: str, k: int = 1
         ) -> _Segment | None:
             kept = tuple(j for j in others if j != i)
             if not kept:
@@ -140,8 +173,21 @@ class PropositionIndex:
                 (_KIND[link_type],) * n,
                 (i,) * n,
                 kept,
-                (n,) * n,
+                (k * n,) * n,
             )
+
+        def entry_of(b: Behaviour, x: str) -> frozenset[str]:
+            return b.pre_entries[b.pre_entry[[k for k, _label in b.pre_items].index(x)]]
+
+        def or_entry(b: Behaviour, x: str) -> frozenset[str] | None:
+            if not b.alternatives:
+                return None
+            entry = entry_of(b, x)
+            return entry if len(entry) > 1 else None
+
+        def alternatives(b: Behaviour, x: str) -> int:
+            entry = or_entry(b, x)
+            return 1 if entry is None else len(entry)
 
         preconditions = tuple(
             tuple(
@@ -150,7 +196,7 @@ class PropositionIndex:
                     new_link(LinkType.ENVIRONMENT, label, names[i], label, empty),
                     len(by_pre[x]),
                     segment(LinkType.CONFLICTOR, i, by_del.get(x, ()), label),
-                    segment(LinkType.PREDECESSOR, i, by_add.get(x, ()), label),
+                    segment(LinkType.PREDECESSOR, i, by_add.get(x, ()), label, alternatives(b, x)),
                 )
                 for x, label in b.pre_items
             )
@@ -164,6 +210,15 @@ class PropositionIndex:
             )
             for i, b in enumerate(behaviours)
         )
+        guards = tuple(
+            tuple(
+                None
+                if not any(behaviours[j].alternatives for j in seg[3])
+                else tuple(or_entry(behaviours[j], x) for j in seg[3])
+                for x, seg in entries
+            )
+            for entries in effects
+        )
         pool_size = sum(
             1 + sum(len(seg[0]) for seg in entry[3:] if seg is not None)
             for entries in preconditions
@@ -176,16 +231,22 @@ class PropositionIndex:
             by_add=by_add,
             by_del=by_del,
             position={b.name: i for i, b in enumerate(behaviours)},
-            pre_count=tuple(len(b.pre_keys) for b in behaviours),
+            pre_count=tuple(len(b.pre_entries) for b in behaviours),
             add_count=tuple(len(b.add_keys) for b in behaviours),
             delete_count=tuple(len(b.delete_keys) for b in behaviours),
             preconditions=preconditions,
             effects=effects,
             pool_size=pool_size,
             helpers=tuple(
-                tuple((x, pre[3]) for x, _env, _n, _con, pre in entries if pre is not None)
-                for entries in preconditions
+                tuple(
+                    (x, pre[3], or_entry(b, x))
+                    for x, _env, _n, _con, pre in entries
+                    if pre is not None
+                )
+                for b, entries in zip(behaviours, preconditions, strict=True)
             ),
+            entries=tuple(b.pre_entries if b.alternatives else None for b in behaviours),
+            guards=guards,
         )
 
     @classmethod
@@ -298,7 +359,7 @@ class LinkTable(LinkFamilies):
 
     index: PropositionIndex
     executable: frozenset[str] = frozenset()
-    """The behaviours whose preconditions are all true (§2.2.4.2.3)."""
+    """The behaviours whose precondition entries all hold (§2.2.4.2.3)."""
 
 
 def build_links(
@@ -337,6 +398,7 @@ def build_link_table(
     if index is None or not index.matches(behaviours):
         index = PropositionIndex.of(behaviours)
     true = state.keys
+    partial = state.degrees
     links: list[Link] = []
     inputs, spread, conflict = LinkRows(), LinkRows(), LinkRows()
     keep, add_links = links.append, links.extend
@@ -344,29 +406,39 @@ def build_link_table(
     starts: list[int] = []  # where each behaviour's links begin in `links`
     successor_runs: list[tuple[int, tuple[int, ...]]] = []  # (start, target positions)
     runnable: list[int] = []  # positions of the executable behaviours
-    effects = index.effects
+    effects, guards = index.effects, index.guards
     for i, entries in enumerate(index.preconditions):
         starts.append(len(links))
         executable = True
-        for x, environment, sharing, conflictors, predecessors in entries:
-            if x in true:
-                keep(environment)
-                inputs.add(environment, environment_kind, -1, i, sharing)
-                if conflictors is not None:
-                    add_links(conflictors[0])
-                    conflict.extend(conflictors)
-            else:
-                executable = False
-                if predecessors is not None:
-                    add_links(predecessors[0])
-                    spread.extend(predecessors)
+        or_entries = index.entries[i] if index.entries else None
+        if or_entries is not None or partial:
+            families = LinkFamilies(inputs, spread, conflict)
+            executable = _entry_links(entries, or_entries, state, i, links=links, rows=families)
+        else:
+            for x, environment, sharing, conflictors, predecessors in entries:
+                if x in true:
+                    keep(environment)
+                    inputs.add(environment, environment_kind, -1, i, sharing)
+                    if conflictors is not None:
+                        add_links(conflictors[0])
+                        conflict.extend(conflictors)
+                else:
+                    executable = False
+                    if predecessors is not None:
+                        add_links(predecessors[0])
+                        spread.extend(predecessors)
         if executable:
             runnable.append(i)
-            for x, successors in effects[i]:
-                if x not in true:
-                    successor_runs.append((len(links), successors[3]))
-                    add_links(successors[0])
-                    spread.extend(successors)
+            for e, (x, pooled) in enumerate(effects[i]):
+                if x in true:
+                    continue
+                guard = guards[i][e] if guards else None
+                successors = pooled if guard is None else _unguarded(pooled, guard, true)
+                if not successors[0]:
+                    continue
+                successor_runs.append((len(links), successors[3]))
+                add_links(successors[0])
+                spread.extend(successors)
     starts.append(len(links))
     seeds: dict[str, tuple[int, ...]] = {}
     for g in goals:
@@ -393,6 +465,63 @@ def build_link_table(
         executable=frozenset([index.names[i] for i in runnable]),
     )
     return tuple(links), table
+
+
+def _entry_links(
+    entries: tuple[_Precondition, ...],
+    or_entries: tuple[frozenset[str], ...] | None,
+    state: WorldState,
+    i: int,
+    *,
+    links: list[Link],
+    rows: LinkFamilies,
+) -> bool:
+    """The precondition links of behaviour i when it has OR entries or the state has
+    degrees (module docstring, (OR-1)–(OR-3)); returns whether every entry holds."""
+    environment_kind = _KIND[LinkType.ENVIRONMENT]
+    true, partial = state.keys, state.degrees
+    inputs, spread, conflict = rows.inputs, rows.spread, rows.conflict
+    groups = or_entries or tuple(frozenset((x,)) for x, *_rest in entries)
+    entry_of = {key: group for group in groups for key in group}
+    met = {group: not group.isdisjoint(true) for group in groups}
+    live = {group: sum(1 for key in group if key in true or key in partial) for group in groups}
+    for x, environment, sharing, conflictors, predecessors in entries:
+        group = entry_of[x]
+        t = max(live[group], 1)
+        if x in true or x in partial:
+            links.append(environment)
+            inputs.add(environment, environment_kind, -1, i, sharing * t)
+        if x in true:
+            if conflictors is not None:
+                links.extend(conflictors[0])
+                conflict.extend(_scaled(conflictors, t))
+        elif not met[group] and predecessors is not None:
+            links.extend(predecessors[0])
+            spread.extend(predecessors)
+    return all(met.values())
+
+
+def _scaled(segment: _Segment, t: int) -> _Segment:
+    """The segment with every fan-out N multiplied by t (OR-2)."""
+    if t == 1:
+        return segment
+    links, kinds, sources, targets, fans = segment
+    return links, kinds, sources, targets, tuple(n * t for n in fans)
+
+
+def _unguarded(segment: _Segment, guard: _Guards, true: frozenset[str]) -> _Segment:
+    """The successor links of the segment whose target's entry for X does not hold."""
+    kept = [k for k, entry in enumerate(guard) if entry is None or entry.isdisjoint(true)]
+    if len(kept) == len(guard):
+        return segment
+    links, kinds, sources, targets, fans = segment
+    return (
+        tuple(links[k] for k in kept),
+        tuple(kinds[k] for k in kept),
+        tuple(sources[k] for k in kept),
+        tuple(targets[k] for k in kept),
+        tuple(fans[k] for k in kept),
+    )
 
 
 def explicit_links(spec: Iterable[tuple[LinkType, str, str]]) -> tuple[Link, ...]:

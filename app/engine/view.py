@@ -16,7 +16,7 @@ from functools import cached_property
 from typing import Any, Protocol
 
 from app.engine.links import LinkTable
-from app.engine.model import Behaviour, Goal, Link, WorldState
+from app.engine.model import Behaviour, Goal, Link, WorldState, holds_all
 from app.engine.vocabulary import LinkType
 
 
@@ -86,7 +86,7 @@ class NetworkView:
             executable = table.executable
         elif executable is None:
             true = state.keys
-            executable = (b.name for b in behaviours if b.pre_keys <= true)
+            executable = (b.name for b in behaviours if holds_all(b, true))
         return cls(
             behaviours={b.name: b for b in behaviours},
             goals={g.name: g for g in goals},

@@ -81,7 +81,7 @@ class Tables:
         for b in behaviours:
             slots.setdefault(b.name, b)
         for b in slots.values():
-            named += [*b.preconditions, *b.add, *b.delete]
+            named += [*b.precondition_names, *b.add, *b.delete]
         named += sensed_vocabulary(o.name for o in world.objects)
         vocabulary = dict.fromkeys(normalise(p) for p in named)
         return cls(tuple(slots.values()), tuple(vocabulary), tuple(o.id for o in world.objects))

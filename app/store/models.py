@@ -141,7 +141,7 @@ class BehaviourRow(Base):
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
     run_id: Mapped[int] = mapped_column(ForeignKey("runs.id", ondelete="CASCADE"), index=True)
     name: Mapped[str] = mapped_column(String(500))
-    preconditions: Mapped[list[str]] = mapped_column(JSON, default=list)
+    preconditions: Mapped[list[Any]] = mapped_column(JSON, default=list)  # str or {"any": [...]}
     add: Mapped[list[str]] = mapped_column(JSON, default=list)
     delete: Mapped[list[str]] = mapped_column(JSON, default=list)
     action: Mapped[dict[str, Any] | None] = mapped_column(JSON, nullable=True)

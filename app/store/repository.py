@@ -43,7 +43,8 @@ class BehaviourRecord:
     """A behaviour as the agent reports it, to be mirrored in the store."""
 
     name: str
-    preconditions: list[str]
+    preconditions: list[Any]
+    """Propositions and OR entries ``{"any": [...]}``."""
     add: list[str]
     delete: list[str]
     action: dict[str, Any] | None = None
@@ -315,7 +316,7 @@ def sync_behaviours(
             row = BehaviourRow(run_id=run_id, name=behaviour.name)
             session.add(row)
             existing[behaviour.name] = row
-        row.preconditions = list(behaviour.preconditions)
+        row.preconditions = list(behaviour.preconditions)  # strings and {"any": [...]}
         row.add = list(behaviour.add)
         row.delete = list(behaviour.delete)
         row.action = behaviour.action

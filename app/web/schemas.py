@@ -49,7 +49,9 @@ class BehaviourOut(BaseModel):
     """A known behaviour with its lists and action, and whether it is in the network now."""
 
     name: str
-    preconditions: list[str]
+    preconditions: list[str | dict[str, list[str]]] = Field(
+        description='propositions, and OR entries {"any": [...]} (one alternative suffices)'
+    )
     add: list[str]
     delete: list[str]
     action: dict[str, Any] | None

@@ -5,6 +5,8 @@ drawn, both backends give the same energies (to 1e-9, or 1e-12 relative where en
 grow without normalisation: only the order of summation differs), the same selected
 behaviour, the
 same contributions and the same links, decision after decision on changing states.
+Preconditions include OR entries (`{"any": [...]}`) and states partly true propositions
+(graded observations), so both backends also agree on (OR-1)–(OR-3) of `links`.
 """
 
 from typing import Any
@@ -13,11 +15,34 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from app.engine.model import Behaviour, Goal, WorldState
+from app.engine.model import AnyOf, Behaviour, Goal, Precondition, WorldState
 from app.engine.network import BehaviourNetwork, Parameters
 
 NAMES = ["p", "q", "r", "s", "t", "u"]
 MODES = st.sampled_from(["on", "off", "average"])
+
+
+@st.composite
+def precondition_lists(draw: st.DrawFn) -> tuple[Precondition, ...]:
+    """Up to four entries over distinct propositions, some of them OR entries."""
+    names = draw(st.lists(st.sampled_from(NAMES), max_size=5, unique=True))
+    entries: list[Precondition] = []
+    while names and len(entries) < 4:
+        size = draw(st.integers(min_value=1, max_value=min(3, len(names))))
+        taken, names = names[:size], names[size:]
+        entries.append(taken[0] if size == 1 else AnyOf(tuple(taken)))
+    return tuple(entries)
+
+
+@st.composite
+def states_of(draw: st.DrawFn) -> WorldState:
+    true = draw(st.lists(st.sampled_from(NAMES), max_size=6))
+    degrees = {}
+    if draw(st.booleans()):
+        degrees = draw(
+            st.dictionaries(st.sampled_from(NAMES), st.sampled_from([0.25, 0.5, 0.9]), max_size=3)
+        )
+    return WorldState(true, degrees)
 
 
 @st.composite
@@ -26,7 +51,7 @@ def networks(draw: st.DrawFn) -> tuple[list[Behaviour], list[Goal], list[WorldSt
     behaviours = [
         Behaviour(
             f"B{i}",
-            preconditions=tuple(draw(st.lists(st.sampled_from(NAMES), max_size=3, unique=True))),
+            preconditions=draw(precondition_lists()),
             add=tuple(draw(st.lists(st.sampled_from(NAMES), max_size=3, unique=True))),
             delete=tuple(draw(st.lists(st.sampled_from(NAMES), max_size=2, unique=True))),
         )
@@ -40,10 +65,7 @@ def networks(draw: st.DrawFn) -> tuple[list[Behaviour], list[Goal], list[WorldSt
         )
         for i in range(draw(st.integers(min_value=0, max_value=3)))
     ]
-    states = [
-        WorldState(draw(st.lists(st.sampled_from(NAMES), max_size=6)))
-        for _ in range(draw(st.integers(min_value=1, max_value=4)))
-    ]
+    states = [draw(states_of()) for _ in range(draw(st.integers(min_value=1, max_value=4)))]
     return behaviours, goals, states
 
 

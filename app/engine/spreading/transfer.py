@@ -29,6 +29,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from app.engine.annotation import acyclic_goal_counts
+from app.engine.model import live_alternatives
 from app.engine.options import environment_weights
 from app.engine.view import NetworkView, Parameters
 from app.engine.vocabulary import FiringOrder, LinkType
@@ -275,11 +276,14 @@ def external_inputs(
     Option ``environment_weights`` ({behaviour: w}, default 1 each; an extension, not in
     the thesis) multiplies the environment input a behaviour receives by w: the agent's
     `relevance` setting uses it so that a goal's motivation scales the situational energy
-    of the behaviours serving it as well (§6.5.2, §7.3 item 2).
+    of the behaviours serving it as well (§6.5.2, §7.3 item 2). A partly true X (graded
+    observations, `WorldState.degree` d in (0, 1)) gives φ · d / N(X); an alternative X
+    of an OR entry e gives φ · d / (t(e) · N(X)), (OR-2) of `links`.
     """
     use_environment = bool(options.get("environment_input", True))
     weights = environment_weights(options)
     by_source: dict[str, list[tuple[LinkType, str, str, float]]] = defaultdict(list)
+    graded = bool(view.state.degrees) or any(b.alternatives for b in view.behaviours.values())
     for link_type in _INPUT_TYPES:
         if link_type is LinkType.ENVIRONMENT and not use_environment:
             continue
@@ -294,6 +298,18 @@ def external_inputs(
                 weight = params.gamma if link_type is LinkType.GOAL else -params.delta
                 strength = weight * motivation
             share = strength / len(links)
+            if link_type is LinkType.ENVIRONMENT and graded:
+                by_source[source].extend(
+                    (
+                        link_type,
+                        source,
+                        link.target,
+                        _graded_share(view, share, source, link.target)
+                        * weights.get(link.target, 1.0),
+                    )
+                    for link in links
+                )
+                continue
             if link_type is LinkType.ENVIRONMENT and weights:
                 by_source[source].extend(
                     (link_type, source, link.target, share * weights.get(link.target, 1.0))
@@ -302,6 +318,14 @@ def external_inputs(
                 continue
             by_source[source].extend((link_type, source, link.target, share) for link in links)
     return by_source
+
+
+def _graded_share(view: NetworkView, share: float, source: str, target: str) -> float:
+    """φ/N(X) times X's degree, divided by t(e), the alternatives of X's entry in the
+    target's preconditions that give input (`links`, (OR-2))."""
+    behaviour = view.behaviours.get(target)
+    t = 1 if behaviour is None else live_alternatives(behaviour, source, view.state)
+    return share * view.state.degree(source) / t
 
 
 def link_order(options: Mapping[str, Any]) -> tuple[LinkType, ...]:
