@@ -23,8 +23,9 @@ from typing import Any
 
 from app.agent.tags import WirelessTagManager
 from app.agent.world_spec import WorldSpec
-from app.engine.model import normalise
+from app.engine.model import Precondition, mentioned, normalise, precondition_data
 from app.scenarios.loader import ScenarioError, load_scenario
+from app.scenarios.schema import entries
 from app.sim.grid import parse_map
 from app.sim.perception import sensed_vocabulary
 
@@ -33,7 +34,7 @@ from app.sim.perception import sensed_vocabulary
 class _Behaviour:
     name: str
     where: str
-    preconditions: tuple[str, ...]
+    preconditions: tuple[Precondition, ...]
     add: tuple[str, ...]
     action: Any
 
@@ -69,7 +70,7 @@ def validate(ref: str, overrides: Iterable[str] = ()) -> Report:
         _Behaviour(
             b.name,
             f"behaviours.{i}",
-            tuple(b.preconditions),
+            tuple(entries(b.preconditions)),
             tuple(b.add),
             b.action,
         )
@@ -98,7 +99,7 @@ def validate(ref: str, overrides: Iterable[str] = ()) -> Report:
                 _Behaviour(
                     b.name,
                     f"{where}.behaviours.{j}",
-                    tuple(b.preconditions),
+                    b.entries(),
                     tuple(b.add),
                     b.action.model_dump(exclude_none=True) if b.action is not None else None,
                 )
@@ -129,7 +130,7 @@ def _serving_no_goal(behaviours: list[_Behaviour], goals: list[str]) -> list[str
         for b in behaviours:
             if b.where not in serving and needed & {normalise(p) for p in b.add}:
                 serving.add(b.where)
-                needed |= {normalise(p) for p in b.preconditions}
+                needed |= {normalise(p) for p in mentioned(b.preconditions)}
                 changed = True
     return [
         f"{b.where}: behaviour {b.name!r} serves no goal (nothing it adds leads to one)"
@@ -143,10 +144,10 @@ def _never_true(behaviours: list[_Behaviour], possible: set[str]) -> list[str]:
     for b in behaviours:
         can_be_true |= {normalise(p) for p in b.add}
     return [
-        f"{b.where}: precondition {p!r} of {b.name!r} can never become true"
+        f"{b.where}: precondition {precondition_data(p)!r} of {b.name!r} can never become true"
         for b in behaviours
         for p in b.preconditions
-        if normalise(p) not in can_be_true
+        if not any(normalise(a) in can_be_true for a in mentioned((p,)))
     ]
 
 

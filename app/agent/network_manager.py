@@ -267,16 +267,18 @@ class BehaviourNetworkManager:
         return weights
 
     def progress(self, goal: GoalRecord, state: WorldState) -> float:
-        """p(G) = max over behaviours B with G's condition in add(B) of |pre(B) ∩ S| / |pre(B)|."""
+        """p(G) = max over behaviours B with G's condition in add(B) of the fraction of B's
+        precondition entries that hold in S (|pre(B) ∩ S| / |pre(B)| without OR entries)."""
         key = normalise(goal.condition)
         best = 0.0
         for name, record in self.behaviours.items():
             b = record.behaviour
             if key not in b.add_keys or not self.in_network(name):
                 continue
-            if not b.pre_keys:
+            if not b.pre_entries:
                 return 1.0
-            best = max(best, len(b.pre_keys & state.keys) / len(b.pre_keys))
+            held = sum(1 for entry in b.pre_entries if not entry.isdisjoint(state.keys))
+            best = max(best, held / len(b.pre_entries))
         return best
 
     def signature(self) -> tuple[tuple[str, ...], tuple[str, ...]]:

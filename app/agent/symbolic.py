@@ -62,12 +62,19 @@ class Step:
 
     name: str
     pre: Keys
+    """The plain preconditions (all must hold)."""
     add: Keys
     delete: Keys
     kind: str
     """`go_to`, `pick_up`, `use`, `put_down`, `wait` or `find`."""
     target: str | None = None
     """The target object's name, normalised."""
+    options: tuple[Keys, ...] = ()
+    """The OR entries (`model.AnyOf`): one key of each must hold."""
+
+    def runs_in(self, state: Keys) -> bool:
+        """Whether every precondition entry holds in `state`."""
+        return self.pre <= state and all(not o.isdisjoint(state) for o in self.options)
 
 
 @dataclass(frozen=True)
@@ -133,14 +140,17 @@ class SymbolicModel:
         target = normalise(raw) if isinstance(raw, str) and raw else None
         if target is not None and target not in self.display:
             target = self.ids.get(target)
-        pre = set(b.pre_keys)
+        pre = {k for entry in b.pre_entries if len(entry) == 1 for k in entry}
+        options = tuple(entry for entry in b.pre_entries if len(entry) > 1)
         add = {k for k in b.add_keys if k not in self.sensed}
         delete = {k for k in b.delete_keys if k not in self.sensed}
         if kind not in ("go_to", "pick_up", "use", "put_down", "wait"):
             return None
         if kind in ("go_to", "pick_up") and target is None:
             return None
-        return Step(b.name, frozenset(pre), frozenset(add), frozenset(delete), kind, target)
+        return Step(
+            b.name, frozenset(pre), frozenset(add), frozenset(delete), kind, target, options
+        )
 
     # --- transitions -------------------------------------------------------------------
 
@@ -177,7 +187,7 @@ class SymbolicModel:
 
     def apply(self, step: Step, state: Keys) -> Keys | None:
         """The state after `step`, or None when it cannot run (or would change nothing)."""
-        if not step.pre <= state:
+        if not step.runs_in(state):
             return None
         s = set(state)
         s -= step.delete
@@ -262,7 +272,8 @@ class SymbolicModel:
     ) -> float:
         """h_add(G): the additive delete-relaxation estimate of the number of steps still
         needed for `goal` (each step counted 1): c(p) = 0 for p true, else the least
-        1 + Σ c(q), q ∈ pre(step), over the steps adding p; c(G) = c(goal key).
+        1 + Σ c(q), q ∈ pre(step), over the steps adding p; c(G) = c(goal key). An OR
+        entry of a step costs its cheapest alternative, min c(q) over q in the entry.
 
         `optimistic` (the progress estimate): an object that a known behaviour names can
         be found (while `Unexplored`), walked to and picked up, one step each, even
@@ -276,7 +287,7 @@ class SymbolicModel:
         cost: dict[str, float] = {p: 0.0 for p in state}
         if key in cost:
             return 0.0
-        steps = [(s.pre | self._implicit(s), self._adds(s)) for s in self.steps]
+        steps = [(s.pre | self._implicit(s), s.options, self._adds(s)) for s in self.steps]
         if optimistic:
             findable = set(self.findable)
             for name in self.wanted:
@@ -289,25 +300,21 @@ class SymbolicModel:
                     and _UNEXPLORED in state
                     and normalise(have(shown)) not in state
                 ):
-                    steps.append((frozenset(), frozenset({f})))
-                steps.append((frozenset({f}), frozenset({n})))
-                steps.append((frozenset({n, _HAND_EMPTY}), frozenset({normalise(have(shown))})))
+                    steps.append((frozenset(), (), frozenset({f})))
+                steps.append((frozenset({f}), (), frozenset({n})))
+                steps.append((frozenset({n, _HAND_EMPTY}), (), frozenset({normalise(have(shown))})))
         changed = True
         while changed:
             changed = False
-            for pre, adds in steps:
-                total = 0.0
-                for p in pre:
-                    c = cost.get(p)
-                    if c is None:
-                        break
-                    total = total + c if additive else max(total, c)
-                else:
-                    total += 1.0
-                    for p in adds:
-                        if total < cost.get(p, float("inf")):
-                            cost[p] = total
-                            changed = True
+            for pre, options, adds in steps:
+                total = _entry_cost(cost, pre, options, additive)
+                if total is None:
+                    continue
+                total += 1.0
+                for p in adds:
+                    if total < cost.get(p, float("inf")):
+                        cost[p] = total
+                        changed = True
         return cost.get(key, float("inf"))
 
     def _implicit(self, step: Step) -> Keys:
@@ -374,6 +381,25 @@ class SymbolicModel:
                 best[nxt] = total
                 heapq.heappush(frontier, (total + hn, next(counter), total, nxt, (*steps, name)))
         return None
+
+
+def _entry_cost(
+    cost: dict[str, float], pre: Keys, options: tuple[Keys, ...], additive: bool
+) -> float | None:
+    """Σ (or max) of c(q) over the plain preconditions and, per OR entry, its cheapest
+    alternative; None while one of them has no cost yet."""
+    total = 0.0
+    for p in pre:
+        c = cost.get(p)
+        if c is None:
+            return None
+        total = total + c if additive else max(total, c)
+    for option in options:
+        known = [cost[q] for q in option if q in cost]
+        if not known:
+            return None
+        total = total + min(known) if additive else max(total, min(known))
+    return total
 
 
 def visible(state: Keys) -> Keys:

@@ -56,7 +56,7 @@ from pydantic import (
     model_validator,
 )
 
-from app.engine.model import Behaviour
+from app.engine.model import MAX_ALTERNATIVES, AnyOf, Behaviour, Precondition
 from app.sim.world import Action
 
 DEFAULT_MAX_BYTES = 4096
@@ -125,18 +125,38 @@ class TagAction(_TagModel):
         return {"type": self.type, "target": self.target}
 
 
+class TagAnyOf(_TagModel):
+    """An OR precondition entry, ``{"any": [...]}``: one alternative suffices (§7.3.3).
+    At most `MAX_ALTERNATIVES` alternatives, so a tag cannot make a behaviour's links
+    multiply."""
+
+    alternatives: list[Text] = Field(alias="any", min_length=1, max_length=MAX_ALTERNATIVES)
+
+
 class TagBehaviour(_TagModel):
     name: Text
-    preconditions: list[Text] = _LIST
+    preconditions: list[Text | TagAnyOf] = _LIST
     add: list[Text] = _LIST
     delete: list[Text] = _LIST
     action: TagAction | None = None
+
+    @model_validator(mode="after")
+    def _entries(self) -> TagBehaviour:
+        """Each proposition in one precondition entry only (`model.Behaviour`)."""
+        self.to_behaviour()
+        return self
+
+    def entries(self) -> tuple[Precondition, ...]:
+        """The engine's precondition entries."""
+        return tuple(
+            p if isinstance(p, str) else AnyOf(tuple(p.alternatives)) for p in self.preconditions
+        )
 
     def to_behaviour(self) -> Behaviour:
         """The engine's behaviour taught by this tag entry."""
         return Behaviour(
             self.name,
-            tuple(self.preconditions),
+            self.entries(),
             tuple(self.add),
             tuple(self.delete),
             self.action.to_action() if self.action is not None else None,

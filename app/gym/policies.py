@@ -94,7 +94,7 @@ class RelaxedPlanPolicy:
         while changed:
             changed = False
             for b in behaviours:
-                c = 1.0 + sum(of(q) for q in b.pre_keys)
+                c = 1.0 + sum(min(of(q) for q in entry) for entry in b.pre_entries)
                 for p in b.add_keys:
                     if c < of(p):
                         cost[p], supporter[p] = c, b
@@ -114,7 +114,7 @@ class RelaxedPlanPolicy:
                     missing.add(p)
                 elif b.name not in plan:
                     plan.add(b.name)
-                    todo.extend(b.pre_keys)
+                    todo.extend(min(entry, key=of) for entry in b.pre_entries)
             total += motivation * (len(plan) + self.unknown * len(missing))
         return total
 

@@ -5,13 +5,13 @@ from __future__ import annotations
 from app.engine.model import Behaviour, Goal, WorldState
 from app.engine.network import BehaviourNetwork
 from app.engine.vocabulary import Strategy
-from app.scenarios.schema import BehaviourSpec, GoalSpec, ScenarioSpec
+from app.scenarios.schema import BehaviourSpec, GoalSpec, ScenarioSpec, entries
 
 
 def behaviour_from_spec(spec: BehaviourSpec) -> Behaviour:
     return Behaviour(
         name=spec.name,
-        preconditions=tuple(spec.preconditions),
+        preconditions=tuple(entries(spec.preconditions)),
         add=tuple(spec.add),
         delete=tuple(spec.delete),
         action=spec.action,

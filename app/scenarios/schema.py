@@ -13,6 +13,7 @@ from typing import Annotated, Any
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+from app.engine.model import MAX_ALTERNATIVES, AnyOf, Behaviour, Precondition
 from app.engine.network import Parameters
 from app.engine.vocabulary import LinkType, Strategy
 from app.scenarios.options import (
@@ -53,9 +54,27 @@ class GoalSpec(_Strict):
     motivation: float = Field(1.0, ge=0, allow_inf_nan=False)
 
 
+class AnyOfSpec(_Strict):
+    """An OR precondition entry: holds when one of its alternatives is true (§7.3.3)."""
+
+    alternatives: list[str] = Field(
+        alias="any",
+        min_length=1,
+        max_length=MAX_ALTERNATIVES,
+        description="propositions of which one suffices",
+    )
+
+    def to_entry(self) -> AnyOf:
+        return AnyOf(tuple(self.alternatives))
+
+
 class BehaviourSpec(_Strict):
     name: str = _NAME
-    preconditions: list[str] = Field(default_factory=list)
+    preconditions: list[str | AnyOfSpec] = Field(
+        default_factory=list,
+        description='propositions that must be true; an entry {"any": ["Have Key", "Have '
+        'Code"]} holds when one of its alternatives is true',
+    )
     add: list[str] = Field(default_factory=list)
     delete: list[str] = Field(default_factory=list)
     action: dict[str, Any] | None = Field(
@@ -71,6 +90,18 @@ class BehaviourSpec(_Strict):
         if value is not None:
             Action.from_data(value)
         return value
+
+    @field_validator("preconditions")
+    @classmethod
+    def _entries(cls, value: list[str | AnyOfSpec]) -> list[str | AnyOfSpec]:
+        """Each proposition in one entry only (`model.Behaviour`)."""
+        Behaviour("check", tuple(entries(value)))
+        return value
+
+
+def entries(preconditions: list[str | AnyOfSpec]) -> list[Precondition]:
+    """The engine's precondition entries of a validated list."""
+    return [p if isinstance(p, str) else p.to_entry() for p in preconditions]
 
 
 Probability = Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)]

@@ -30,7 +30,7 @@ import itertools
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
-from app.engine.model import Behaviour, normalise
+from app.engine.model import Behaviour, holds_all, normalise
 from app.sim.grid import Cell, bfs_distances, manhattan
 from app.sim.perception import propositions, sensed_vocabulary
 from app.sim.world import Action, ActionType, WorldConfig, put_down_cell
@@ -131,7 +131,7 @@ class _Search:
             if len(best) > max_states:
                 return None
             for b, action in self.actions:
-                if not b.pre_keys <= keys:
+                if not holds_all(b, keys):
                     continue
                 for nxt, step_cost in self.successors(node, b, action, floor):
                     total = cost + step_cost

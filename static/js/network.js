@@ -181,10 +181,20 @@ function label(name, kind, energy) {
   return name;
 }
 
+/** The alternatives of a precondition entry: a proposition, or {"any": [...]} (OR entry). */
+function alternativesOf(entry) {
+  return entry && Array.isArray(entry.any) ? entry.any.map(String) : [String(entry)];
+}
+
+/** Every proposition a behaviour's preconditions name, OR entries flattened. */
+function preconditionNames(b) {
+  return (b?.preconditions || []).flatMap(alternativesOf);
+}
+
 function isExecutable(name) {
   const b = behaviours.get(name);
   if (!b) return false;
-  return (b.preconditions || []).every((p) => truths.has(String(p).toLowerCase()));
+  return (b.preconditions || []).every((p) => alternativesOf(p).some((x) => truths.has(x.toLowerCase())));
 }
 
 // --- layout ---------------------------------------------------------------------------
@@ -255,7 +265,7 @@ function rankingLinks(all, nodes) {
   }
   const inNetwork = [...nodes.values()].filter((n) => n.kind === "behaviour").map((n) => n.name).sort();
   for (const a of inNetwork) {
-    const pre = new Set((behaviours.get(a)?.preconditions || []).map(String));
+    const pre = new Set(preconditionNames(behaviours.get(a)));
     for (const x of pre) add(nodeId("behaviour", a), nodeId("proposition", x));
     for (const b of inNetwork) {
       if ((behaviours.get(b)?.add || []).some((x) => pre.has(String(x)))) add(nodeId("behaviour", a), nodeId("behaviour", b));
@@ -282,7 +292,7 @@ function showNetwork(network) {
   };
   for (const node of [...wanted.values()]) {
     if (node.kind !== "behaviour") continue;
-    for (const x of behaviours.get(node.name)?.preconditions || []) want("proposition", String(x));
+    for (const x of preconditionNames(behaviours.get(node.name))) want("proposition", x);
   }
   for (const link of links) {
     want(LINK_SOURCE_KIND[link.type] || "behaviour", link.source);
@@ -537,8 +547,10 @@ function fillList(ul, items, marks) {
   const list = Array.isArray(items) ? items : [];
   if (list.length === 0) ul.append(element("li", { text: "(none)", className: "hint" }));
   for (const item of list) {
-    const text = typeof item === "string" ? item : JSON.stringify(item);
-    const suffix = marks ? (truths.has(text.toLowerCase()) ? " (true)" : " (false)") : "";
+    const options = item && Array.isArray(item.any) ? alternativesOf(item) : null;
+    const text = options ? `any of: ${options.join(" | ")}` : typeof item === "string" ? item : JSON.stringify(item);
+    const held = (options || [text]).some((x) => truths.has(x.toLowerCase()));
+    const suffix = marks ? (held ? " (true)" : " (false)") : "";
     ul.append(element("li", { text: text + suffix }));
   }
 }
