@@ -44,6 +44,10 @@ Options the agent reads from the scenario's `options` (the rest go to the engine
   G taking part}, passed to the engine as `options.environment_weights`. Without it a
   true precondition feeds a behaviour the same energy however little its goal is wanted,
   so lowering a goal's motivation hardly changes what the robot does (§5.1.3);
+- `graded` (default false; graded observations, §6.5.2, §7.3 item 2, after Dorer's
+  extended behaviour networks): the decision state carries the degree of `Near X` for
+  every remembered object X, d = 1 − w/D (`app.agent.environment`, (G-1)), which scales
+  the environment input `Near X` gives, so the behaviours of nearer objects get more;
 - `completion_bonus` λ (`app.agent.network_manager`);
 - `motivation_scale` s (default 1): the network sees a goal's motivation as s·m, so people
   keep setting motivations from 0 to 1 (figure 3-6's percentages) while a scenario
@@ -76,7 +80,13 @@ from app.agent.network_manager import (
     GoalChangeKind,
     behaviour_data,
 )
-from app.agent.progress import GoalView, ProgressTracker, Verdict, stuck_window
+from app.agent.progress import (
+    GoalView,
+    ProgressTracker,
+    Verdict,
+    longest_path_estimate,
+    stuck_window,
+)
 from app.agent.symbolic import FIND, Keys, SymbolicModel
 from app.agent.tags import TagRejection, WirelessTagManager, source_words
 from app.agent.world_spec import WorldSpec
@@ -97,6 +107,7 @@ AGENT_OPTIONS = frozenset(
         "completion_bonus",
         "motivation_scale",
         "relevance",
+        "graded",
         "planning",
         "stuck_window",
         "failure_window",
@@ -265,6 +276,7 @@ class Agent:
         self.engine_options = {k: v for k, v in options.items() if k not in AGENT_OPTIONS}
         self.commitment = float(options.get("commitment", 0.0) or 0.0)
         self.relevance = bool(options.get("relevance", False))
+        self.graded = bool(options.get("graded", False))
         self.params = spec.params.to_parameters()
         self.sim = GridWorld(self.world_spec.to_config(), faults=spec.faults.to_rates())
         self.sim.reset(seed)
@@ -307,6 +319,8 @@ class Agent:
             self.window, failure_window=None if failure is None else int(failure)
         )
         self.lookahead = Lookahead(self.planning)
+        self.longest = longest_path_estimate(self.sim.grid, self.sim.config.robot)
+        """D of graded observations (`environment`, (G-1))."""
         self.seen_objects: set[str] = set()
         """Ids of every object the robot has ever seen (or held)."""
         self.plans: list[GoalPlan] = []
@@ -377,7 +391,8 @@ class Agent:
         refused = ""
         if choice is None:
             committed = self._committed(behaviours, state)
-            decision = self._decide(network, behaviours, goals, state, committed)
+            seen = self._graded(state) if self.graded else state
+            decision = self._decide(network, behaviours, goals, seen, committed)
             self.activation = dict(network.activation)
             self.energies = dict(decision.energies)
         else:
@@ -469,6 +484,13 @@ class Agent:
                 walking = self.intention.behaviour if self.intention.moving else None
                 committed = [c for c in committed if c in nexts or c == walking]
         return network.decide(state, committed=committed)
+
+    def _graded(self, state: WorldState) -> WorldState:
+        """The decision state with the degrees of `Near X` (option `graded`)."""
+        sim = self.sim.state()
+        passable = self.sim.memory.passable()
+        walks = bfs_distances(sim.robot, lambda c: c == sim.robot or passable(c))
+        return self.env.graded_state(state, sim, walks, self.longest)
 
     def knowledge(self) -> tuple[object, ...]:
         """What a plan depends on besides the state: the network, the objects seen and

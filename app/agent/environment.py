@@ -10,14 +10,26 @@ The world state has two kinds of proposition (DESIGN.md):
 Add and delete entries that name a sensed proposition are not applied: the senses decide
 those (`Go to Sugar` adds `Near Sugar` by moving the robot next to the sugar). A sensed
 proposition listed in a scenario's initial `state` is ignored for the same reason.
+
+Graded observations (option `graded`, §6.5.2, Dorer's extended behaviour networks):
+`graded_state` adds, for every remembered object X on the floor that the robot is not
+next to, the degree of `Near X`
+
+    d(Near X) = max(0, 1 − w(X) / D)                                        (G-1)
+
+with w(X) the robot's walk (breadth-first steps on its memory map) to a cell next to X
+and D the map's longest shortest path (`progress.longest_path_estimate`). d < 1 always
+(w ≥ 1), so `Near X` stays false for executability and links; only its environment
+input is scaled, φ·d/(N·M) (`engine.links`). An object with no known path gets 0.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 
 from app.engine.model import WorldState, labelled, normalise
-from app.sim.perception import sensed_propositions, sensed_vocabulary
+from app.sim.grid import Cell, neighbours4
+from app.sim.perception import near, sensed_propositions, sensed_vocabulary
 from app.sim.world import State
 
 
@@ -39,6 +51,28 @@ class EnvironmentManager:
     def world_state(self, state: State) -> WorldState:
         """Sensed propositions of `state` together with the true internal ones."""
         return WorldState([*self.sensed(state), *self.internal.values()])
+
+    def graded_state(
+        self, world: WorldState, state: State, walks: Mapping[Cell, int], longest: int
+    ) -> WorldState:
+        """`world` with the degrees (G-1) of `Near X`; `walks` maps a cell to the robot's
+        walk to it (`grid.bfs_distances` from the robot on its memory map)."""
+        if longest <= 0:
+            return world
+        known = dict(state.known)
+        degrees: dict[str, float] = {}
+        for obj in state.objects:
+            cell = known.get(obj.id)
+            if not obj.on_floor or cell is None or obj.id in state.near:
+                continue
+            steps = [walks[n] for n in neighbours4(cell) if n in walks]
+            if steps:
+                d = 1.0 - max(1, min(steps)) / longest
+                if d > 0:
+                    degrees[near(obj.name)] = d
+        if not degrees:
+            return world
+        return WorldState(world.values(), degrees)
 
     def apply(self, add: Iterable[str], delete: Iterable[str]) -> tuple[list[str], list[str]]:
         """Apply an executed behaviour's lists to the internal propositions (STRIPS order:

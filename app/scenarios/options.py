@@ -120,6 +120,12 @@ class OptionsSpec(BaseModel):
     relevance: StrictBool | None = Field(
         None, description="goal motivation scales its behaviours' environment input, §6.5.2"
     )
+    graded: StrictBool | None = Field(
+        None,
+        description="graded observations (§6.5.2, Dorer): Near X of a found object holds to "
+        "a degree 1 − w/D (w its walk, D the map's longest walk), scaling its environment "
+        "input; off by default",
+    )
     motivation_scale: StrictFloat | None = Field(
         None, gt=0, allow_inf_nan=False, description="the network sees a motivation m as s·m"
     )

@@ -131,6 +131,7 @@ def transfer_plan(
         tuple((g.name, g.motivation, g.takes_part) for g in view.goals.values()),
         view.links,
         key,
+        tuple(sorted(view.state.degrees.items())),
     )
     with _SHARED_LOCK:
         shared = _SHARED_PLANS.get(network_key)
@@ -180,7 +181,7 @@ def transfer_plan(
 _SHARED_PLANS: OrderedDict[tuple[object, ...], TransferPlan] = OrderedDict()
 """Recent plans by everything they depend on: the behaviours (in order), the goals and
 their motivations, the active links (type, source, target, proposition, in order), the
-parameters and the options read. An agent's network is rebuilt every tick (§3.4) and
+parameters, the options read and the state's degrees (graded observations). An agent's network is rebuilt every tick (§3.4) and
 often has the very same links as the tick before (the robot walks, nothing it senses
 changes): the plan is then reused instead of recomputed."""
 _SHARED_SIZE = 16
