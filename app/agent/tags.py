@@ -127,7 +127,7 @@ class TagAction(_TagModel):
 
 class TagAnyOf(_TagModel):
     """An OR precondition entry, ``{"any": [...]}``: one alternative suffices (§7.3.3).
-    At most `MAX_ALTERNATIVES` alternatives, so a tag cannot make a behaviour's links
+    At most 8 alternatives (`MAX_ALTERNATIVES`), so a tag cannot make a behaviour's links
     multiply."""
 
     alternatives: list[Text] = Field(alias="any", min_length=1, max_length=MAX_ALTERNATIVES)

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 from app.agent.environment import EnvironmentManager
+from app.engine.model import WorldState
 from app.sim.grid import parse_map
 from app.sim.world import Action, ActionType, GridWorld, ObjectSpec, WorldConfig
 
@@ -58,3 +61,18 @@ def test_restore_when_goal_restarted_then_owned_propositions_back_to_initial_val
     env.apply(["Oven On", "Cake"], ["Oven Off"])
     env.restore(["Oven On", "Oven Off", "Cake"], ["Oven Off"])
     assert set(env.internal.values()) == {"Oven Off", "Other"}
+
+
+def test_graded_state_when_object_remembered_then_near_degree_one_minus_walk_over_d() -> None:
+    # Eggs at (4, 2), remembered, not next to the robot: the walks to its free neighbours
+    # (3, 2) and (4, 1) are 3 and 4, so w = 3; D = 6: d(Near Eggs) = 1 − 3/6 = 0.5 (G-1).
+    # Sugar is next to the robot: Near Sugar is true and gets no degree.
+    w = sugar_world()
+    sim = replace(w.state(), known=(("sugar", (2, 1)), ("eggs", (4, 2))))
+    env = EnvironmentManager(["Sugar", "Eggs"])
+    world = env.world_state(sim)
+    graded = env.graded_state(world, sim, {(3, 2): 3, (4, 1): 4}, longest=6)
+    assert graded.degrees == {"near eggs": 0.5}
+    assert graded.degree("Near Sugar") == 1.0 and graded.keys == world.keys
+    assert env.graded_state(world, sim, {(3, 2): 7}, longest=6) == world  # 1 − 7/6 < 0
+    assert env.graded_state(world, sim, {}, longest=6) == WorldState(world.values())

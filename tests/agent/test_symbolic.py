@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from app.agent.symbolic import FIND, SymbolicModel
-from app.engine.model import Behaviour, normalise
+from app.engine.model import AnyOf, Behaviour, normalise
 
 
 def keys(*props: str) -> frozenset[str]:
@@ -116,3 +116,20 @@ def test_plan_when_budget_exhausted_then_none() -> None:
     start = keys("Pot Found", "Seedling Found", "Soil Found", "Hand Empty", "Pot Empty")
     assert model.plan(start, ["Seedling Planted"], budget=1) is None
     assert model.plan(start, ["Seedling Planted"]) is not None
+
+
+def test_relaxed_distance_when_or_entry_then_cheapest_alternative() -> None:
+    # A adds P; B needs P, adds Q; C needs (Q ∨ P) and adds G.
+    # c(P) = 1, c(Q) = 2, c(G) = 1 + min(c(Q), c(P)) = 2 (h_add); with the plain (Q, P): 4
+    behaviours = [
+        Behaviour("A", (), ("P",), ()),
+        Behaviour("B", ("P",), ("Q",), ()),
+        Behaviour("C", (AnyOf(("Q", "P")),), ("G",), ()),
+    ]
+    model = SymbolicModel(behaviours, {})
+    assert model.relaxed_distance(keys(), "G") == 2
+    plan = model.plan(keys(), ["G"])
+    assert plan is not None and plan.steps == ("A", "C")
+    assert model.relaxed_distance(keys(), "G", additive=False) == 2
+    assert model.apply(model.steps[2], keys()) is None  # neither alternative holds
+    assert model.apply(model.steps[2], keys("Q")) == keys("Q", "G")

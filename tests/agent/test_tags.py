@@ -93,3 +93,38 @@ def test_read_when_tag_is_not_an_object_then_rejected() -> None:
     reading = WirelessTagManager().read("plant", "[1, 2]")
     assert reading is not None and reading.rejection is not None
     assert "must be a JSON object" in reading.rejection.reason
+
+
+def _door(preconditions: list[Any]) -> dict[str, Any]:
+    return tag(
+        behaviours=[
+            {
+                "name": "Open Door",
+                "preconditions": preconditions,
+                "add": ["Door Open"],
+                "action": {"type": "use"},
+            }
+        ]
+    )
+
+
+def test_read_when_or_entry_then_behaviour_has_alternatives() -> None:
+    reading = WirelessTagManager().read("plant", _door([{"any": ["Have Key", "Have Code"]}]))
+    assert reading is not None and reading.tag is not None
+    behaviour = reading.tag.behaviours[0].to_behaviour()
+    assert behaviour.pre_entries == (frozenset({"have key", "have code"}),)
+    assert behaviour.precondition_data() == [{"any": ["Have Key", "Have Code"]}]
+
+
+def test_read_when_or_entry_too_long_or_malformed_then_rejected_with_reason() -> None:
+    nine = [f"Have Key {i}" for i in range(9)]
+    cases = {
+        "long": ([{"any": nine}], "at most 8"),
+        "empty": ([{"any": []}], "at least 1"),
+        "extra key": ([{"any": ["A"], "all": ["B"]}], "all"),
+        "shared": ([{"any": ["A", "B"]}, {"any": ["B", "C"]}], "appears in two"),
+    }
+    for name, (preconditions, reason) in cases.items():
+        reading = WirelessTagManager().read("plant", _door(preconditions))
+        assert reading is not None and reading.tag is None, name
+        assert reading.rejection is not None and reason in reading.rejection.reason, name

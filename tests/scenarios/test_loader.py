@@ -6,6 +6,7 @@ from pathlib import Path
 import pytest
 from pydantic import ValidationError
 
+from app.scenarios.build import network_from_spec
 from app.scenarios.loader import ScenarioError, apply_overrides, builtin_names, load_scenario
 from app.scenarios.schema import ScenarioSpec, json_schema
 
@@ -105,3 +106,40 @@ def test_json_schema_when_printed_then_names_every_top_level_key() -> None:
         "links",
     ):
         assert key in properties
+
+
+def test_json_schema_when_printed_then_or_entries_described_and_bounded() -> None:
+    defs = json_schema()["$defs"]
+    for name in ("AnyOfSpec", "TagAnyOf"):
+        alternatives = defs[name]["properties"]["any"]
+        assert (alternatives["minItems"], alternatives["maxItems"]) == (1, 8)
+    for behaviour, entry in (("BehaviourSpec", "AnyOfSpec"), ("TagBehaviour", "TagAnyOf")):
+        items = defs[behaviour]["properties"]["preconditions"]["items"]["anyOf"]
+        assert {"$ref": f"#/$defs/{entry}"} in items
+
+
+def test_load_scenario_when_or_entry_then_behaviour_built_with_it(tmp_path: Path) -> None:
+    document = json.loads(json.dumps(SMALL))
+    document["behaviours"][1]["preconditions"] = [{"any": ["B", "D"]}]
+    net = network_from_spec(load_scenario(write(tmp_path, document)))
+    two = next(b for b in net.behaviours if b.name == "two")
+    assert two.pre_entries == (frozenset({"b", "d"}),)
+
+
+@pytest.mark.parametrize(
+    ("entry", "message"),
+    [
+        ({"any": []}, "at least 1"),
+        ({"any": [f"P{i}" for i in range(9)]}, "at most 8"),
+        ({"all": ["B"]}, "all"),
+    ],
+)
+def test_load_scenario_when_or_entry_malformed_then_error_names_the_path(
+    tmp_path: Path, entry: dict[str, object], message: str
+) -> None:
+    document = json.loads(json.dumps(SMALL))
+    document["behaviours"][1]["preconditions"] = [entry]
+    with pytest.raises(ScenarioError) as caught:
+        load_scenario(write(tmp_path, document))
+    assert "behaviours.1.preconditions.0" in str(caught.value)
+    assert message in str(caught.value)

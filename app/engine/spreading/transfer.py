@@ -181,9 +181,9 @@ def transfer_plan(
 _SHARED_PLANS: OrderedDict[tuple[object, ...], TransferPlan] = OrderedDict()
 """Recent plans by everything they depend on: the behaviours (in order), the goals and
 their motivations, the active links (type, source, target, proposition, in order), the
-parameters, the options read and the state's degrees (graded observations). An agent's network is rebuilt every tick (§3.4) and
-often has the very same links as the tick before (the robot walks, nothing it senses
-changes): the plan is then reused instead of recomputed."""
+parameters, the options read and the state's degrees (graded observations). An agent's
+network is rebuilt every tick (§3.4) and often has the very same links as the tick before
+(the robot walks, nothing it senses changes): the plan is then reused instead of recomputed."""
 _SHARED_SIZE = 16
 _SHARED_LOCK = threading.Lock()
 
