@@ -130,6 +130,9 @@ class TagAnyOf(_TagModel):
     At most 8 alternatives (`MAX_ALTERNATIVES`), so a tag cannot make a behaviour's links
     multiply."""
 
+    model_config = ConfigDict(
+        extra="forbid", frozen=True, str_strip_whitespace=True, serialize_by_alias=True
+    )
     alternatives: list[Text] = Field(alias="any", min_length=1, max_length=MAX_ALTERNATIVES)
 
 

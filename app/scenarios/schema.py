@@ -57,6 +57,7 @@ class GoalSpec(_Strict):
 class AnyOfSpec(_Strict):
     """An OR precondition entry: holds when one of its alternatives is true (§7.3.3)."""
 
+    model_config = ConfigDict(extra="forbid", frozen=True, serialize_by_alias=True)
     alternatives: list[str] = Field(
         alias="any",
         min_length=1,

@@ -8,8 +8,11 @@ app.experiments.alternatives vault-key-or-card --seeds 50`).
 
 from __future__ import annotations
 
+import json
+
 import pytest
 
+from app.agent.agent import Agent
 from app.experiments.alternatives import VAULT_OBJECTS, first_choice, nearer_rate
 from app.experiments.grid_run import optimal_ticks, run_grid
 from app.experiments.sweep import sweep
@@ -63,3 +66,18 @@ def test_dbn_cake_when_graded_then_still_every_cake_baked() -> None:
     result = sweep(load_scenario("dbn-cake", ["options.graded=true"]), range(50), optimum=False)
     assert result["success_rate"] == 1.0
     assert result["oscillations"] == 0
+
+
+def test_vault_when_snapshot_restored_then_or_entry_kept_and_same_run() -> None:
+    # the agent's snapshot is JSON (what the service stores): OR entries go as {"any": [...]}
+    spec = load_scenario("vault-key-or-card")
+    agent = Agent.from_scenario(spec, seed=1)
+    while "Unlock Vault" not in agent.manager.behaviours:
+        agent.tick()
+    snapshot = json.loads(json.dumps(agent.snapshot()))
+    again = Agent.restore(spec, snapshot)
+    unlock = again.manager.behaviours["Unlock Vault"].behaviour
+    assert unlock == agent.manager.behaviours["Unlock Vault"].behaviour
+    assert unlock.alternatives
+    for _ in range(30):
+        assert again.tick().selected == agent.tick().selected
