@@ -132,3 +132,19 @@ async def test_real_agent_when_served_live_then_discovery_streams_as_goal_event(
                 await client.post(live.url("pause"), json={})
     assert frame.data["change"] == "discovered"
     assert frame.data["goal"]["source"] == "kitchen"
+
+
+async def test_real_agent_when_vault_door_read_then_or_entry_stored_and_served(
+    real_settings: Callable[..., Settings],
+) -> None:
+    # vault-key-or-card, seed 1: the door's tag (read near tick 60) teaches Unlock Vault,
+    # whose OR entry reaches the store and GET /api/behaviours as {"any": [...]}
+    async with real_service(real_settings(scenario="vault-key-or-card", seed=1)) as client:
+        await step_until_discovered(client, "Open Vault")
+        response = await client.get("/api/behaviours")
+        assert response.status_code == 200
+        unlock = next(b for b in response.json() if b["name"] == "Unlock Vault")
+        assert {"any": ["Have Key", "Have Key Card"]} in unlock["preconditions"]
+        await steps(client, 3)
+        again = await client.get("/api/behaviours")
+        assert again.status_code == 200
