@@ -26,10 +26,11 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from app.agent.ontology import Ontology, OntologySpec
-from app.agent.tags import WirelessTagManager
+from app.agent.tags import TagBehaviour, WirelessTagManager
 from app.agent.world_spec import WorldSpec
-from app.engine.model import normalise
+from app.engine.model import Precondition, mentioned, normalise, precondition_data
 from app.scenarios.loader import ScenarioError, load_scenario
+from app.scenarios.schema import entries as spec_entries
 from app.sim.grid import parse_map
 from app.sim.perception import sensed_vocabulary
 
@@ -38,7 +39,7 @@ from app.sim.perception import sensed_vocabulary
 class _Behaviour:
     name: str
     where: str
-    preconditions: tuple[str, ...]
+    preconditions: tuple[Precondition, ...]
     add: tuple[str, ...]
     action: Any
 
@@ -125,7 +126,7 @@ def _through(
             _Behaviour(
                 b.name,
                 b.where,
-                tuple(merged.canonicalise(p) for p in b.preconditions),
+                tuple(merged.canonical_entry(p) for p in b.preconditions),
                 tuple(merged.expand(b.add)),
                 action,
             )
@@ -153,7 +154,8 @@ def _entries(entries: Iterable[Any], where: str, goals: list[str]) -> list[_Beha
                 (child, f"{path}.network.behaviours.{j}")
                 for j, child in enumerate(b.network.behaviours)
             ]
-        out.append(_Behaviour(b.name, path, tuple(b.preconditions), add, action))
+        pre = b.entries() if isinstance(b, TagBehaviour) else tuple(spec_entries(b.preconditions))
+        out.append(_Behaviour(b.name, path, pre, add, action))
     return out
 
 
@@ -174,7 +176,7 @@ def _serving_no_goal(behaviours: list[_Behaviour], goals: list[str]) -> list[str
         for b in behaviours:
             if b.where not in serving and needed & {normalise(p) for p in b.add}:
                 serving.add(b.where)
-                needed |= {normalise(p) for p in b.preconditions}
+                needed |= {normalise(p) for p in mentioned(b.preconditions)}
                 changed = True
     return [
         f"{b.where}: behaviour {b.name!r} serves no goal (nothing it adds leads to one)"
@@ -188,10 +190,10 @@ def _never_true(behaviours: list[_Behaviour], possible: set[str]) -> list[str]:
     for b in behaviours:
         can_be_true |= {normalise(p) for p in b.add}
     return [
-        f"{b.where}: precondition {p!r} of {b.name!r} can never become true"
+        f"{b.where}: precondition {precondition_data(p)!r} of {b.name!r} can never become true"
         for b in behaviours
         for p in b.preconditions
-        if normalise(p) not in can_be_true
+        if not any(normalise(a) in can_be_true for a in mentioned((p,)))
     ]
 
 

@@ -15,15 +15,27 @@ With an ontology (`app.agent.ontology`, `set_ontology`) every proposition is kep
 canonical form, and the world state is expanded with the broader propositions of is_a
 ("Have Mug" brings "Have Container"); those derived ones count as sensed when they come
 from a sensed one, so no behaviour's add list makes them true on its own.
+
+Graded observations (option `graded`, §6.5.2, Dorer's extended behaviour networks):
+`graded_state` adds, for every remembered object X on the floor that the robot is not
+next to, the degree of `Near X`
+
+    d(Near X) = max(0, 1 − w(X) / D)                                        (G-1)
+
+with w(X) the robot's walk (breadth-first steps on its memory map) to a cell next to X
+and D the map's longest shortest path (`progress.longest_path_estimate`). d < 1 always
+(w ≥ 1), so `Near X` stays false for executability and links; only its environment
+input is scaled, φ·d/(N·M) (`engine.links`). An object with no known path gets 0.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 
 from app.agent.ontology import Ontology
 from app.engine.model import WorldState, labelled, normalise
-from app.sim.perception import sensed_propositions, sensed_vocabulary
+from app.sim.grid import Cell, neighbours4
+from app.sim.perception import near, sensed_propositions, sensed_vocabulary
 from app.sim.world import State
 
 
@@ -67,6 +79,28 @@ class EnvironmentManager:
         if self.ontology is not None:
             return WorldState(self.ontology.expand(true))
         return WorldState(true)
+
+    def graded_state(
+        self, world: WorldState, state: State, walks: Mapping[Cell, int], longest: int
+    ) -> WorldState:
+        """`world` with the degrees (G-1) of `Near X`; `walks` maps a cell to the robot's
+        walk to it (`grid.bfs_distances` from the robot on its memory map)."""
+        if longest <= 0:
+            return world
+        known = dict(state.known)
+        degrees: dict[str, float] = {}
+        for obj in state.objects:
+            cell = known.get(obj.id)
+            if not obj.on_floor or cell is None or obj.id in state.near:
+                continue
+            steps = [walks[n] for n in neighbours4(cell) if n in walks]
+            if steps:
+                d = 1.0 - max(1, min(steps)) / longest
+                if d > 0:
+                    degrees[near(obj.name)] = d
+        if not degrees:
+            return world
+        return WorldState(world.values(), degrees)
 
     def apply(self, add: Iterable[str], delete: Iterable[str]) -> tuple[list[str], list[str]]:
         """Apply an executed behaviour's lists to the internal propositions (STRIPS order:

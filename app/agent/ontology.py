@@ -61,7 +61,7 @@ from typing import Annotated, Any, Final
 
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, model_validator
 
-from app.engine.model import Behaviour, normalise
+from app.engine.model import AnyOf, Behaviour, Precondition, normalise
 
 MAX_TERM_WORDS: Final = 4
 MAX_GROUPS: Final = 16
@@ -261,11 +261,18 @@ class Ontology:
                 action = {**dict(action or {}), "target": resolved}
         return Behaviour(
             b.name,
-            tuple(self.canonicalise(p) for p in b.preconditions),
+            tuple(self.canonical_entry(p) for p in b.preconditions),
             tuple(self.expand(b.add)),
             tuple(self.expand(b.delete)),
             action,
         )
+
+    def canonical_entry(self, entry: Precondition) -> Precondition:
+        """A precondition entry canonical: a proposition, or each alternative of an OR entry
+        (alternatives that become one are kept once)."""
+        if isinstance(entry, str):
+            return self.canonicalise(entry)
+        return AnyOf(tuple(dict.fromkeys(self.canonicalise(a) for a in entry.alternatives)))
 
     def resolve_target(self, target: str, object_names: Iterable[str]) -> str:
         """The object a target names through synonyms (the target itself when it names an

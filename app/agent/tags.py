@@ -62,7 +62,7 @@ from pydantic import (
 )
 
 from app.agent.ontology import OntologySpec
-from app.engine.model import Behaviour
+from app.engine.model import MAX_ALTERNATIVES, AnyOf, Behaviour, Precondition
 from app.scenarios.subnetworks import duplicate_names, network_problem
 from app.sim.world import Action
 
@@ -132,9 +132,20 @@ class TagAction(_TagModel):
         return {"type": self.type, "target": self.target}
 
 
+class TagAnyOf(_TagModel):
+    """An OR precondition entry, ``{"any": [...]}``: one alternative suffices (§7.3.3).
+    At most 8 alternatives (`MAX_ALTERNATIVES`), so a tag cannot make a behaviour's links
+    multiply."""
+
+    model_config = ConfigDict(
+        extra="forbid", frozen=True, str_strip_whitespace=True, serialize_by_alias=True
+    )
+    alternatives: list[Text] = Field(alias="any", min_length=1, max_length=MAX_ALTERNATIVES)
+
+
 class TagBehaviour(_TagModel):
     name: Text
-    preconditions: list[Text] = _LIST
+    preconditions: list[Text | TagAnyOf] = _LIST
     add: list[Text] = _LIST
     delete: list[Text] = _LIST
     action: TagAction | None = None
@@ -148,6 +159,18 @@ class TagBehaviour(_TagModel):
             raise ValueError("a behaviour with a network acts through it and has no action")
         return self
 
+    @model_validator(mode="after")
+    def _entries(self) -> TagBehaviour:
+        """Each proposition in one precondition entry only (`model.Behaviour`)."""
+        self.to_behaviour()
+        return self
+
+    def entries(self) -> tuple[Precondition, ...]:
+        """The engine's precondition entries."""
+        return tuple(
+            p if isinstance(p, str) else AnyOf(tuple(p.alternatives)) for p in self.preconditions
+        )
+
     def to_behaviour(self) -> Behaviour:
         """The engine's behaviour taught by this tag entry (a high-level one with an empty
         add list adds its sub-goals' conditions)."""
@@ -156,7 +179,7 @@ class TagBehaviour(_TagModel):
             add = tuple(g.condition or g.name for g in self.network.goals)
         return Behaviour(
             self.name,
-            tuple(self.preconditions),
+            self.entries(),
             add,
             tuple(self.delete),
             self.action.to_action() if self.action is not None else None,

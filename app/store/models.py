@@ -172,7 +172,9 @@ class BehaviourRow(Base):
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
     run_id: Mapped[int] = mapped_column(ForeignKey("runs.id", ondelete="CASCADE"), index=True)
     name: Mapped[str] = mapped_column(String(500))
-    preconditions: Mapped[list[str]] = mapped_column(JSONDocument, default=list)
+    preconditions: Mapped[list[Any]] = mapped_column(
+        JSONDocument, default=list
+    )  # str or {"any": [...]}
     add: Mapped[list[str]] = mapped_column(JSONDocument, default=list)
     delete: Mapped[list[str]] = mapped_column(JSONDocument, default=list)
     action: Mapped[dict[str, Any] | None] = mapped_column(JSONDocument, nullable=True)
