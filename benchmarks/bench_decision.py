@@ -4,7 +4,7 @@ Run from the project root:
 
     .venv/bin/python -m benchmarks.bench_decision [--sizes 10,100,1000,10000]
         [--strategies maes,tyrrell,...] [--backends numpy,python] [--repeats 7]
-        [--seed 0] [--json]
+        [--seed 0] [--clock wall|cpu] [--json]
 
 For every size it builds one random propositional network (`random_network`) and, per
 repeat, a fresh world state (each proposition true with probability ½, drawn from the
@@ -18,8 +18,10 @@ every row alike.
 The first decision of a network (on a cold start: nothing shared from an earlier network)
 also builds what it keeps while its behaviours stay the same (the numpy backend's
 `arrays.LinkPool`, the python backend's `links.PropositionIndex`); it is reported apart,
-as `first ms`. A row per Maes-family strategy and backend (`maes` is the numpy backend,
-the default; `maes/python` the readable reference), and the other strategies.
+as `first ms`, the median of `COLD_STARTS` cold starts, each on a fresh state of its own
+and interleaved across rows (no repeat is timed on those states). A row per Maes-family
+strategy and backend (`maes` is the numpy backend, the default; `maes/python` the readable
+reference), and the other strategies.
 
 The "(baseline)" row times one dictionary look-up per active link of the same state and
 no engine work at all: the machine's own speed, measured in the same run. Targets are
@@ -39,7 +41,7 @@ import statistics
 import sys
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from app.engine.arrays import forget_shared_pools
 from app.engine.links import build_links, forget_shared_indexes
@@ -130,6 +132,7 @@ class Row:
     options: dict[str, str]
     engine: BehaviourNetwork | None = None
     first: float | None = None
+    firsts: list[float] = field(default_factory=list)
     times: list[float] | None = None
     links: int = 0
 
@@ -148,13 +151,29 @@ def rows_for(strategies: Sequence[Strategy], backends: Sequence[str]) -> list[Ro
     return rows
 
 
+CLOCKS = {"wall": time.perf_counter, "cpu": time.process_time}
+"""``--clock``: wall time (default), or this process's CPU time, which other jobs on a
+shared machine disturb far less (every row, the baseline included, is timed with it)."""
+_clock_of = {"clock": time.perf_counter}
+
+
+def _clock() -> float:
+    return _clock_of["clock"]()
+
+
+COLD_STARTS = 3
+"""First decisions timed per row, each a cold start on a fresh state of its own; the row
+reports their median (one sample alone is at the mercy of whatever else the machine does
+at that moment)."""
+
+
 def first_decision(network: RandomNetwork, row: Row, state: WorldState) -> None:
-    """Time the row's first decision on a cold start, and keep its engine."""
+    """Time the row's first decision on a cold start (into `Row.firsts`), keep its engine."""
     assert row.strategy is not None
     forget_shared_indexes()
     forget_shared_pools()
     gc.collect()
-    start = time.perf_counter()
+    start = _clock()
     engine = BehaviourNetwork(
         network.behaviours,
         network.goals,
@@ -164,7 +183,8 @@ def first_decision(network: RandomNetwork, row: Row, state: WorldState) -> None:
         seed=0,
     )
     engine.decide(state)
-    row.first = time.perf_counter() - start
+    row.firsts.append(_clock() - start)
+    row.first = statistics.median(row.firsts)
     row.engine = engine
     row.times = []
 
@@ -173,9 +193,9 @@ def time_decision(row: Row, state: WorldState) -> None:
     """Time one decision of the row's engine on `state`, from zero activation."""
     assert row.engine is not None and row.times is not None
     row.engine.activation = {}
-    start = time.perf_counter()
+    start = _clock()
     row.engine.decide(state)
-    row.times.append(time.perf_counter() - start)
+    row.times.append(_clock() - start)
 
 
 BASELINE = "(baseline)"
@@ -187,11 +207,11 @@ def time_baseline(targets: Sequence[str], energy: dict[str, float]) -> float:
 
     No engine work: the machine's own speed, against which the strategies are read.
     """
-    start = time.perf_counter()
+    start = _clock()
     total = 0.0
     for target in targets:
         total += energy.get(target, 0.0)
-    return time.perf_counter() - start
+    return _clock() - start
 
 
 SPLIT_PARTS = {
@@ -267,7 +287,7 @@ def run(
     stopped: set[str] = set()
     for n in sizes:
         network = random_network(n, seed)
-        states = fresh_states(network, repeats + 1, seed)
+        states = fresh_states(network, repeats + COLD_STARTS, seed)
         rows = [r for r in rows_for(strategies, backends) if r.name not in stopped]
         energy = {b.name: float(i) for i, b in enumerate(network.behaviours)}
         targets = []
@@ -276,12 +296,14 @@ def run(
             targets.append([link.target for link in links])
         for row in rows:
             row.links = len(targets[0])  # every row decides on the same active links
-            if row.strategy is not None:
-                first_decision(network, row, states[0])
+        for cold in range(COLD_STARTS):  # interleaved across rows, like the repeats
+            for row in rows:
+                if row.strategy is not None:
+                    first_decision(network, row, states[cold])
         baseline = next(r for r in rows if r.strategy is None)
         baseline.times = []
         gc.collect()
-        for r in range(1, repeats + 1):
+        for r in range(COLD_STARTS, repeats + COLD_STARTS):
             shift = r % len(rows)
             for row in rows[shift:] + rows[:shift]:
                 if row.strategy is None:
@@ -324,13 +346,17 @@ def _fmt(value: object, spec: str) -> str:
     return "-" if value is None else format(value, spec)
 
 
+def _clock_name() -> str:
+    return next(name for name, clock in CLOCKS.items() if clock is _clock_of["clock"])
+
+
 def print_table(rows: Sequence[dict[str, object]], repeats: int, seed: int) -> None:
     print(
         f"One decision = build links + 1 spreading iteration (max_iterations=1) + select, "
         f"from zero activation, on a fresh random state per repeat; median of {repeats} "
-        f"interleaved repeats; first = the first decision on a cold start; × = ratio to "
-        f"the (baseline) median of the same size in this run; network seed {seed}, "
-        f"Python {sys.version.split()[0]}."
+        f"interleaved repeats; first = median of {COLD_STARTS} first decisions, each on a "
+        f"cold start; × = ratio to the (baseline) median of the same size in this run; "
+        f"clock {_clock_name()}; network seed {seed}, Python {sys.version.split()[0]}."
     )
     header = (
         f"{'strategy':<22}{'behaviours':>11}{'links':>8}{'first ms':>10}{'first ×':>9}"
@@ -367,10 +393,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--budget", type=float, default=10.0, help="seconds; skip larger sizes beyond it"
     )
     parser.add_argument("--json", action="store_true", help="print one JSON document")
+    parser.add_argument("--clock", choices=sorted(CLOCKS), default="wall", help="what is timed")
     parser.add_argument(
         "--split", action="store_true", help="instead: where a decision's time goes (cProfile)"
     )
     args = parser.parse_args(argv)
+    _clock_of["clock"] = CLOCKS[args.clock]
     sizes = sorted({int(s) for s in args.sizes.split(",") if s.strip()})
     present = available_strategies()
     if args.strategies:
@@ -399,6 +427,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             "ratio": "median / (baseline) median of the same size, same run",
             "repeats": args.repeats,
             "seed": args.seed,
+            "clock": args.clock,
             "python": sys.version.split()[0],
             "skipped": skipped,
             "rows": rows,

@@ -20,8 +20,9 @@ import threading
 from collections import OrderedDict
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
-from itertools import chain
-from operator import attrgetter, itemgetter
+from functools import cached_property
+from itertools import chain, count, repeat
+from operator import attrgetter, is_, itemgetter
 from typing import Any
 
 import numpy as np
@@ -56,41 +57,50 @@ class Pairs:
 
 def _join(
     left_owner: Ints, left_prop: Ints, right_owner: Ints, right_prop: Ints, props: int
-) -> Pairs:
+) -> tuple[Pairs, Ints]:
     """Every (x, y, p) with (x, p) a left row, (y, p) a right row and x ≠ y, in the order
-    of the left rows, then of the right rows (the order `links.build_links` uses)."""
+    of the left rows, then of the right rows (the order `links.build_links` uses); and
+    per pair its right row (`_mirror` makes the reverse family from it)."""
     order = np.argsort(right_prop, kind="stable")
-    right_sorted = right_owner[order]
     per_prop = np.bincount(right_prop, minlength=props)
     starts = np.cumsum(per_prop) - per_prop
     counts = per_prop[left_prop]
     rows = np.repeat(np.arange(len(left_prop)), counts)
-    offsets = np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
-    target = right_sorted[starts[left_prop][rows] + offsets]
+    offsets = np.arange(len(rows)) - np.repeat(np.cumsum(counts) - counts, counts)
+    right_rows = order[starts[left_prop][rows] + offsets]
+    target = right_owner[right_rows]
     source = left_owner[rows]
     keep = source != target
-    rows, source, target = rows[keep], source[keep], target[keep]
+    rows, source, target, right_rows = rows[keep], source[keep], target[keep], right_rows[keep]
     fan = np.bincount(rows, minlength=len(left_prop))[rows]
-    return Pairs(source, target, left_prop[rows], fan, counts[rows])
+    return Pairs(source, target, left_prop[rows], fan, counts[rows]), right_rows
+
+
+def _mirror(pairs: Pairs, right_rows: Ints, right_count: int, left_per_prop: Ints) -> Pairs:
+    """The family y → x for p of a joined family x → y for p: the same pairs reversed,
+    N counted per right row (links y → · for p), the whole group from the left side."""
+    fan = np.bincount(right_rows, minlength=right_count)[right_rows]
+    return Pairs(pairs.target, pairs.source, pairs.prop, fan, left_per_prop[pairs.prop])
 
 
 @dataclass(frozen=True)
 class LinkPool:
     """Every possible link of a set of behaviours, as arrays (module docstring).
 
-    Behaviours are numbered by position, propositions (normalised) by first use.
+    Behaviours are numbered by position, propositions (normalised) by their first row.
     """
 
     behaviours: tuple[Behaviour, ...]
     names: tuple[str, ...]
     props: Mapping[str, int]
+    """Proposition (normalised) → its number (`of`)."""
+    proposition_slots: int
+    """Length of a truth vector: above every number, with a spare last entry."""
     pre_count: Ints
     add_count: Ints
     delete_count: Ints
     pre_owner: Ints
     pre_prop: Ints
-    pre_label: tuple[str, ...]
-    """The behaviour's own spelling of each precondition (an environment link's source)."""
     environment_fan: Ints
     """N of the environment link of each precondition row: behaviours needing p."""
     adders: _Groups
@@ -105,8 +115,6 @@ class LinkPool:
     pair_target: Ints
     pair_reverse: Ints
     """Per pair x → y, the pair y → x, or -1 when there is none."""
-    position: Mapping[str, int] = field(default_factory=dict)
-    """Behaviour name → position."""
     by_name: Mapping[str, Behaviour] = field(default_factory=dict)
     memo: dict[Any, Any] = field(default_factory=dict, repr=False, compare=False)
     """Coefficients per (rule, parameters, N reading), made on first use (`_static`)."""
@@ -114,12 +122,16 @@ class LinkPool:
     @classmethod
     def of(cls, behaviours: Sequence[Behaviour]) -> LinkPool:
         behaviours = tuple(behaviours)
-        pre_items = list(chain.from_iterable(map(attrgetter("pre_items"), behaviours)))
-        pre_keys, labels = zip(*pre_items, strict=True) if pre_items else ((), ())
+        pre_keys = [k for b in behaviours for k, _label in b.pre_items]
         add_keys = list(chain.from_iterable(map(attrgetter("add_keys"), behaviours)))
         del_keys = list(chain.from_iterable(map(attrgetter("delete_keys"), behaviours)))
-        props = {k: i for i, k in enumerate(dict.fromkeys(chain(pre_keys, add_keys, del_keys)))}
-        number = props.__getitem__
+        # A proposition's number is its first row among every pre, add and delete row
+        # (so numbers are sparse, below the number of rows, and in order of first use).
+        props: dict[str, int] = {}
+        rows = len(pre_keys) + len(add_keys) + len(del_keys)
+        numbers = np.fromiter(
+            map(props.setdefault, chain(pre_keys, add_keys, del_keys), count()), np.int64, rows
+        )
         everyone = np.arange(len(behaviours))
 
         def owners(attribute: str) -> Ints:
@@ -128,45 +140,67 @@ class LinkPool:
             )
             return np.repeat(everyone, counts)
 
-        rows = (
-            owners("pre_items"),
-            np.fromiter(map(number, pre_keys), np.int64, len(pre_keys)),
-            owners("add_keys"),
-            np.fromiter(map(number, add_keys), np.int64, len(add_keys)),
-            owners("delete_keys"),
-            np.fromiter(map(number, del_keys), np.int64, len(del_keys)),
-        )
-        n = len(props)
-        po, pp, ao, ap, do, dp = rows
-        conflictor = _join(po, pp, do, dp, n)
-        count = max(len(behaviours), 1)
-        keys = conflictor.source * count + conflictor.target
+        pa, ad = len(pre_keys), len(pre_keys) + len(add_keys)
+        po, pp = owners("pre_items"), numbers[:pa]
+        ao, ap = owners("add_keys"), numbers[pa:ad]
+        do, dp = owners("delete_keys"), numbers[ad:]
+        n = rows + 1  # numbers are below it (+1 for `activate`'s spare entry)
+        conflictor, _rows = _join(po, pp, do, dp, n)
+        predecessor, add_rows = _join(po, pp, ao, ap, n)
+        per_pre = np.bincount(pp, minlength=n)
+        size = max(len(behaviours), 1)
+        keys = conflictor.source * size + conflictor.target
         unique, conflict_pair = np.unique(keys, return_inverse=True)
-        reverse_keys = (unique % count) * count + unique // count
-        where = np.minimum(np.searchsorted(unique, reverse_keys), max(len(unique) - 1, 0))
+        reverse_keys = (unique % size) * size + unique // size
+        by_reverse = np.argsort(reverse_keys)  # sorted needles search several times faster
+        where = np.empty_like(by_reverse)
+        where[by_reverse] = np.searchsorted(unique, reverse_keys[by_reverse])
+        where = np.minimum(where, max(len(unique) - 1, 0))
         found = unique[where] == reverse_keys if len(unique) else np.zeros(0, np.bool_)
         return cls(
             behaviours=behaviours,
             names=tuple(b.name for b in behaviours),
-            position={b.name: i for i, b in enumerate(behaviours)},
             by_name={b.name: b for b in behaviours},
             props=props,
+            proposition_slots=n,
             pre_count=np.bincount(po, minlength=len(behaviours)),
             add_count=np.bincount(ao, minlength=len(behaviours)),
             delete_count=np.bincount(do, minlength=len(behaviours)),
             pre_owner=po,
             pre_prop=pp,
-            pre_label=tuple(labels),
-            environment_fan=np.bincount(pp, minlength=n)[pp],
+            environment_fan=per_pre[pp],
             adders=_groups(ao, ap, n),
             deleters=_groups(do, dp, n),
-            predecessor=_join(po, pp, ao, ap, n),
-            successor=_join(ao, ap, po, pp, n),
+            predecessor=predecessor,
+            successor=_mirror(predecessor, add_rows, len(ap), per_pre),
             conflictor=conflictor,
             conflict_pair=conflict_pair.reshape(-1),
-            pair_source=unique // count,
-            pair_target=unique % count,
+            pair_source=unique // size,
+            pair_target=unique % size,
             pair_reverse=np.where(found, where, -1),
+        )
+
+    @cached_property
+    def position(self) -> Mapping[str, int]:
+        """Behaviour name → position."""
+        return {name: i for i, name in enumerate(self.names)}
+
+    @cached_property
+    def pre_start(self) -> Ints:
+        """Per behaviour, its first precondition row (a behaviour's rows are contiguous)."""
+        start: Ints = np.cumsum(self.pre_count) - self.pre_count
+        return start
+
+    @cached_property
+    def spread_family(self) -> tuple[Ints, Ints, Ints, int]:
+        """(source, target, proposition) of the predecessor rows then the successor
+        rows, and the number of predecessor rows: the links that spread activation."""
+        pred, succ = self.predecessor, self.successor
+        return (
+            np.concatenate([pred.source, succ.source]),
+            np.concatenate([pred.target, succ.target]),
+            np.concatenate([pred.prop, succ.prop]),
+            len(pred.source),
         )
 
     @classmethod
@@ -180,9 +214,7 @@ class LinkPool:
         key = tuple(map(id, behaviours))
         with _SHARED_LOCK:
             pool = _SHARED.get(key)
-            if pool is not None and all(
-                a is b for a, b in zip(pool.behaviours, behaviours, strict=True)
-            ):
+            if pool is not None and all(map(is_, pool.behaviours, behaviours)):
                 _SHARED.move_to_end(key)
                 return pool
         pool = cls.of(behaviours)
@@ -193,15 +225,17 @@ class LinkPool:
         return pool
 
     def activate(self, state: WorldState) -> ActiveState:
-        """The pool under `state`: true propositions and executable behaviours."""
-        truth = np.zeros(len(self.props), dtype=np.bool_)
-        props = self.props
-        common = state.keys & props.keys()
-        if common:
-            found = itemgetter(*common)(props)
-            truth[list(found) if len(common) > 1 else [found]] = True
-        unmet = np.bincount(self.pre_owner[~truth[self.pre_prop]], minlength=len(self.names))
-        return ActiveState(self, state, truth, unmet == 0)
+        """The pool under `state`: true propositions and executable behaviours.
+
+        One dictionary look-up per true proposition (keys are interned,
+        `model.normalise`); a proposition no behaviour names goes to a spare last entry.
+        """
+        keys = state.keys
+        truth = np.zeros(self.proposition_slots, dtype=np.bool_)
+        truth[np.fromiter(map(self.props.get, keys, repeat(-1)), np.int64, len(keys))] = True
+        pre_true = truth[self.pre_prop]
+        unmet = np.bincount(self.pre_owner[~pre_true], minlength=len(self.names))
+        return ActiveState(self, state, truth, unmet == 0, pre_true)
 
 
 @dataclass(frozen=True)
@@ -242,6 +276,8 @@ class ActiveState:
     """Per proposition: true in the state."""
     executable: Bools
     """Per behaviour: every precondition true (§2.2.4.2.3)."""
+    pre_true: Bools
+    """Per precondition row: its proposition is true (an active environment link)."""
 
     def executable_names(self) -> frozenset[str]:
         chosen = np.flatnonzero(self.executable).tolist()
@@ -267,10 +303,11 @@ class ArrayPlan:
     names: tuple[str, ...]
     external: Floats
     """Total input from state, goals and protected goals per behaviour."""
-    inputs: list[tuple[LinkType, str, int, float]]
-    """Goal and protected-goal inputs: (type, goal, target, amount), for contributions."""
-    environment: tuple[Ints, Floats]
-    """Active precondition rows and their environment amounts, for contributions."""
+    inputs: list[tuple[LinkType, str, Ints, Floats]]
+    """Goal and protected-goal inputs per goal: (type, goal, targets, amounts), for
+    contributions."""
+    environment: tuple[Bools, Floats]
+    """Per precondition row: active, and its environment amount, for contributions."""
     spread: tuple[Ints, Ints, Floats, Bools]
     """(source, target, coefficient, is-successor) of predecessor and successor links."""
     pair_coefficient: Floats
@@ -354,26 +391,26 @@ def _make_plan(
     static = _static(pool, params, options)
     count = len(pool.names)
     # Environment X → A per true precondition: φ·f(M = #pre(A)) / N · w(A).
-    env_rows = np.flatnonzero(truth[pool.pre_prop])
-    env_target = pool.pre_owner[env_rows]
-    env = static.environment[env_rows]
+    pre_true = active.pre_true
+    env = static.environment
     if options.environment_weights:
         by_name = options.weights
         scale = np.array([by_name.get(name, 1.0) for name in pool.names])
-        env = env * scale[env_target]
-    external = np.bincount(env_target, weights=env, minlength=count).astype(np.float64)
+        env = env * scale[pool.pre_owner]
+    external = np.bincount(pool.pre_owner, weights=env * pre_true, minlength=count).astype(
+        np.float64, copy=False
+    )  # an empty bincount is of integers
     inputs, seeds = _goal_inputs(pool, active, goals, params, options, external=external)
     # Between behaviours: predecessor for a false precondition, successor from an
     # executable behaviour for a false added proposition, conflictor for a true one.
-    pred, succ, con = pool.predecessor, pool.successor, pool.conflictor
-    pred_on = ~truth[pred.prop]
-    spread_on = np.concatenate([pred_on, ~truth[succ.prop] & active.executable[succ.source]])
+    sp_source, sp_target, sp_prop, split = pool.spread_family
+    spread_on = ~truth[sp_prop]
+    spread_on[split:] &= active.executable[sp_source[split:]]
     spread_rows = np.flatnonzero(spread_on)
+    con = pool.conflictor
     con_rows = np.flatnonzero(truth[con.prop])
     if params.gamma == 0 and (len(spread_rows) or len(con_rows)):
         check_gamma(params)
-    sources = np.concatenate([pred.source, succ.source])[spread_rows]
-    targets = np.concatenate([pred.target, succ.target])[spread_rows]
     if static.spread is not None and static.conflictor is not None:
         s_coef = static.spread[spread_rows]
         c_coef = static.conflictor[con_rows]
@@ -383,29 +420,79 @@ def _make_plan(
             params,
             options,
             seeds=seeds,
-            pred_on=pred_on,
+            pred_on=spread_on[:split],
             spread_rows=spread_rows,
             con_rows=con_rows,
             successor=static.successor,
         )
     pair_of = pool.conflict_pair[con_rows]
     pairs = len(pool.pair_source)
-    pair_coefficient = np.bincount(pair_of, weights=c_coef, minlength=pairs).astype(np.float64)
-    pair_active = np.bincount(pair_of, minlength=pairs) > 0
+    pair_coefficient = np.bincount(pair_of, weights=c_coef, minlength=pairs).astype(
+        np.float64, copy=False
+    )
+    pair_active = np.zeros(pairs, dtype=np.bool_)
+    pair_active[pair_of] = True
     reverse = pool.pair_reverse
-    mutual = pair_active & (reverse >= 0) & pair_active[np.maximum(reverse, 0)]
+    mutual = pair_active & (reverse >= 0) & pair_active[reverse]
     return ArrayPlan(
         names=pool.names,
         external=external,
         inputs=inputs,
-        environment=(env_rows, env),
-        spread=(sources, targets, s_coef, spread_rows >= len(pred.source)),
+        environment=(pre_true, env),
+        spread=(
+            sp_source[spread_rows],
+            sp_target[spread_rows],
+            s_coef,
+            spread_rows >= split,
+        ),
         pair_coefficient=pair_coefficient,
         pair_active=pair_active,
         pair_mutual=mutual,
         conflict_rows=con_rows,
         link_coefficient=c_coef,
     )
+
+
+_GoalInput = tuple[str, str, int, tuple[Ints, Floats], tuple[Ints, Floats]]
+"""(goal, key, proposition, (adders, goal amounts), (deleters, protected amounts))."""
+
+
+def _goal_table(
+    pool: LinkPool, goals: Mapping[str, Goal], params: Parameters, options: MaesOptions
+) -> list[_GoalInput]:
+    """Per goal taking part whose proposition a behaviour names, the receivers and
+    amounts of its goal links and of its protected-goal links (unsigned), made once per
+    goal set (kept for the last one asked, compared by identity: goals are immutable).
+
+    Goal Y → A: γ·m(Y)·f(M = #add(A)) / N; protected goal: δ·m(Y)·f(#del(A)) / N.
+    """
+    given = tuple(goals.values())
+    key = ("goals", options.rule, params.gamma, params.delta)
+    cached = pool.memo.get(key)
+    if cached is not None and len(cached[0]) == len(given) and all(map(is_, cached[0], given)):
+        table: list[_GoalInput] = cached[1]
+        return table
+    rule = options.rule
+    weights = link_weights(params)
+    table = []
+    for goal in given:
+        if not goal.takes_part:
+            continue
+        p = pool.props.get(goal.key)
+        if p is None:
+            continue
+        parts = []
+        for receivers, m, link_type in (
+            (pool.adders[p], pool.add_count, LinkType.GOAL),
+            (pool.deleters[p], pool.delete_count, LinkType.PROTECTED_GOAL),
+        ):
+            amount = _factor(rule.goal, weights[link_type], m[receivers])
+            if rule.by_n and len(receivers):
+                amount = amount / len(receivers)
+            parts.append((receivers, amount * goal.motivation))
+        table.append((goal.name, goal.key, p, parts[0], parts[1]))
+    pool.memo[key] = (given, table)
+    return table
 
 
 def _goal_inputs(
@@ -416,41 +503,28 @@ def _goal_inputs(
     options: MaesOptions,
     *,
     external: Floats,
-) -> tuple[list[tuple[LinkType, str, int, float]], dict[str, Ints]]:
-    """Goal Y → A: γ·m(Y)·f(M = #add(A)) / N; protected goal: −δ·m(Y)·f(#del(A)) / N.
+) -> tuple[list[tuple[LinkType, str, Ints, Floats]], dict[str, Ints]]:
+    """Goal and protected-goal input (`_goal_table`): a goal already true in the state
+    takes energy away from the behaviours deleting it, any other gives energy to the
+    behaviours adding it.
 
-    Adds them to `external`; returns them per link and the goal links' targets (seeds).
+    Adds them to `external`; returns them per goal and the goal links' targets (seeds).
     """
-    rule = options.rule
-    weights = link_weights(params)
-    inputs: list[tuple[LinkType, str, int, float]] = []
+    inputs: list[tuple[LinkType, str, Ints, Floats]] = []
     seeds: dict[str, Ints] = {}
-    true = active.state.keys
-    for goal in goals.values():
-        if not goal.takes_part:
-            continue
-        p = pool.props.get(goal.key)
-        if p is None:
-            continue
-        protected = goal.key in true
-        receivers = (pool.deleters if protected else pool.adders)[p]
-        if not len(receivers):
-            continue
-        link_type = LinkType.PROTECTED_GOAL if protected else LinkType.GOAL
-        m = (pool.delete_count if protected else pool.add_count)[receivers]
-        amount = _factor(rule.goal, weights[link_type], m)
-        if rule.by_n:
-            amount = amount / len(receivers)
-        amount = amount * goal.motivation
-        if protected:
-            amount = -amount
-        else:
-            seeds[goal.name] = receivers
-        np.add.at(external, receivers, amount)
-        inputs.extend(
-            (link_type, goal.name, j, a)
-            for j, a in zip(receivers.tolist(), amount.tolist(), strict=True)
-        )
+    truth = active.truth
+    for name, _key, p, (adders, gain), (deleters, loss) in _goal_table(
+        pool, goals, params, options
+    ):
+        # the receivers of one goal are distinct behaviours: indexed += adds once each
+        if truth[p]:
+            if len(deleters):
+                external[deleters] -= loss
+                inputs.append((LinkType.PROTECTED_GOAL, name, deleters, -loss))
+        elif len(adders):
+            seeds[name] = adders
+            external[adders] += gain
+            inputs.append((LinkType.GOAL, name, adders, gain))
     return inputs, seeds
 
 
@@ -539,24 +613,27 @@ class _Contributions(Mapping[str, Mapping[tuple[LinkType, str], float]]):
     def __init__(self, plan: ArrayPlan, pool: LinkPool, previous: Floats, taken: Floats) -> None:
         self._plan, self._pool = plan, pool
         self._previous, self._taken = previous, taken
-        self._position = pool.position
 
     def __getitem__(self, target: str) -> Mapping[tuple[LinkType, str], float]:
-        node = self._position.get(target)
-        if node is None:
-            raise KeyError(target)
+        # a decision asks for one behaviour: a scan of the names, not a dict of them all
+        try:
+            node = self._pool.names.index(target)
+        except ValueError:
+            raise KeyError(target) from None
         plan, pool, names = self._plan, self._pool, self._plan.names
         out: dict[tuple[LinkType, str], float] = {}
 
         def add(key: tuple[LinkType, str], amount: float) -> None:
             out[key] = out.get(key, 0.0) + amount
 
-        rows, amounts = plan.environment
-        mine = pool.pre_owner[rows] == node
-        for row, amount in zip(rows[mine].tolist(), amounts[mine].tolist(), strict=True):
-            add((LinkType.ENVIRONMENT, pool.pre_label[row]), amount)
-        for link_type, goal, j, amount in plan.inputs:
-            if j == node:
+        active, amounts = plan.environment
+        start = int(pool.pre_start[node])
+        items = pool.behaviours[node].pre_items
+        for i, (_key, label) in enumerate(items):
+            if active[start + i]:
+                add((LinkType.ENVIRONMENT, label), float(amounts[start + i]))
+        for link_type, goal, receivers, gains in plan.inputs:
+            for amount in gains[receivers == node].tolist():
                 add((link_type, goal), amount)
         source, tgt, coefficient, successor = plan.spread
         mine = tgt == node
@@ -579,7 +656,7 @@ class _Contributions(Mapping[str, Mapping[tuple[LinkType, str], float]]):
 
     def _receivers(self) -> list[int]:
         plan, pool = self._plan, self._pool
-        nodes = {j for _t, _g, j, _a in plan.inputs}
+        nodes = {j for _t, _g, receivers, _a in plan.inputs for j in receivers.tolist()}
         nodes.update(pool.pre_owner[plan.environment[0]].tolist())
         nodes.update(plan.spread[1].tolist())
         nodes.update(pool.pair_target[plan.pair_active].tolist())

@@ -7,6 +7,7 @@ keeps the spelling it was given for display.
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -15,8 +16,12 @@ from app.engine.vocabulary import GoalStatus, LinkType
 
 
 def normalise(proposition: str) -> str:
-    """Canonical key of a proposition: collapsed white space, case folded."""
-    return " ".join(proposition.split()).casefold()
+    """Canonical key of a proposition: collapsed white space, case folded.
+
+    Interned, so that the keys of a state and those of a behaviour set compare by
+    identity in the dictionary look-ups of a decision (`arrays.LinkPool.activate`).
+    """
+    return sys.intern(" ".join(proposition.split()).casefold())
 
 
 def _keys(propositions: Iterable[str]) -> frozenset[str]:
