@@ -42,6 +42,8 @@ PARTS = {
     "environment world state": ("app/agent/environment.py", "world_state"),
     "network build (manager)": ("app/agent/network_manager.py", "network_behaviours"),
     "tags read": ("app/agent/agent.py", "_read_tags"),
+    "progress tracker (goal views, symbolic model)": ("app/agent/agent.py", "goal_views"),
+    "breadth-first searches (grid.bfs_path)": ("app/sim/grid.py", "bfs_path"),
 }
 
 

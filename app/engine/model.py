@@ -10,16 +10,20 @@ from __future__ import annotations
 import sys
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Any
 
 from app.engine.vocabulary import GoalStatus, LinkType
 
 
+@lru_cache(maxsize=1 << 16)
 def normalise(proposition: str) -> str:
     """Canonical key of a proposition: collapsed white space, case folded.
 
     Interned, so that the keys of a state and those of a behaviour set compare by
-    identity in the dictionary look-ups of a decision (`arrays.LinkPool.activate`).
+    identity in the dictionary look-ups of a decision (`arrays.LinkPool.activate`); and
+    remembered for the last 65 536 spellings, since an agent's tick normalises the same
+    few hundred propositions again and again (its symbolic model, its world state).
     """
     return sys.intern(" ".join(proposition.split()).casefold())
 

@@ -35,6 +35,10 @@ class RobotMemory:
         """`path_to_frontier`'s last (key, answer)."""
         self._unexplored_sums: tuple[int, list[list[int]]] | None = None
         """(`unknown` it was made at, 2-D prefix sums of unexplored cells), for `is_frontier`."""
+        self.floor: set[Cell] = set()
+        """The remembered floor cells (`Legend.EXPLORED`), kept as cells are sensed."""
+        self._free: tuple[tuple[int, frozenset[Cell]], Callable[[Cell], bool]] | None = None
+        """`passable()`'s last ((unknown, object cells), predicate)."""
 
     # --- sensing -----------------------------------------------------------------------
 
@@ -61,6 +65,8 @@ class RobotMemory:
             value = Legend.WALL if cell in grid.walls else Legend.EXPLORED
             if self.terrain[y][x] == Legend.UNEXPLORED:
                 self.unknown -= 1
+                if value == Legend.EXPLORED:
+                    self.floor.add(cell)
             self.terrain[y][x] = value
             if obj is not None and self.objects.get(obj) != cell:
                 self.objects[obj] = cell
@@ -87,8 +93,17 @@ class RobotMemory:
         return set(self.objects.values())
 
     def passable(self, occupied: set[Cell] | None = None) -> Callable[[Cell], bool]:
-        """Predicate: remembered floor without a remembered object on it."""
-        occupied = self._occupied() if occupied is None else occupied
+        """Predicate: remembered floor without a remembered object on it.
+
+        Without `occupied`, a set look-up in the free floor cells, made again only when
+        the memory changed (key as in `path_to_frontier`): a breadth-first search asks it
+        for every cell it reaches, several searches a tick.
+        """
+        if occupied is None:
+            key = (self.unknown, frozenset(self.objects.values()))
+            if self._free is None or self._free[0] != key:
+                self._free = (key, frozenset(self.floor - key[1]).__contains__)
+            return self._free[1]
 
         def ok(cell: Cell) -> bool:
             return self.value(cell) == Legend.EXPLORED and cell not in occupied
@@ -188,6 +203,12 @@ class RobotMemory:
         memory = cls(len(rows[0]), len(rows), sense_radius)
         memory.terrain = [bytearray(int(c) for c in row) for row in rows]
         memory.unknown = sum(row.count(Legend.UNEXPLORED) for row in memory.terrain)
+        memory.floor = {
+            (x, y)
+            for y, row in enumerate(memory.terrain)
+            for x, value in enumerate(row)
+            if value == Legend.EXPLORED
+        }
         memory.objects = {k: (int(v[0]), int(v[1])) for k, v in dict(data["objects"]).items()}
         return memory
 
