@@ -122,9 +122,12 @@ class LinkPool:
     @classmethod
     def of(cls, behaviours: Sequence[Behaviour]) -> LinkPool:
         behaviours = tuple(behaviours)
-        pre_keys = [k for b in behaviours for k, _label in b.pre_items]
-        add_keys = list(chain.from_iterable(map(attrgetter("add_keys"), behaviours)))
-        del_keys = list(chain.from_iterable(map(attrgetter("delete_keys"), behaviours)))
+        pre_groups = list(map(attrgetter("pre_items"), behaviours))
+        add_groups = list(map(attrgetter("add_keys"), behaviours))
+        del_groups = list(map(attrgetter("delete_keys"), behaviours))
+        pre_keys = [k for items in pre_groups for k, _label in items]
+        add_keys = list(chain.from_iterable(add_groups))
+        del_keys = list(chain.from_iterable(del_groups))
         # A proposition's number is its first row among every pre, add and delete row
         # (so numbers are sparse, below the number of rows, and in order of first use).
         props: dict[str, int] = {}
@@ -134,16 +137,13 @@ class LinkPool:
         )
         everyone = np.arange(len(behaviours))
 
-        def owners(attribute: str) -> Ints:
-            counts = np.fromiter(
-                map(len, map(attrgetter(attribute), behaviours)), np.int64, len(behaviours)
-            )
-            return np.repeat(everyone, counts)
+        def owners(groups: list[Any]) -> Ints:
+            return np.repeat(everyone, np.fromiter(map(len, groups), np.int64, len(groups)))
 
         pa, ad = len(pre_keys), len(pre_keys) + len(add_keys)
-        po, pp = owners("pre_items"), numbers[:pa]
-        ao, ap = owners("add_keys"), numbers[pa:ad]
-        do, dp = owners("delete_keys"), numbers[ad:]
+        po, pp = owners(pre_groups), numbers[:pa]
+        ao, ap = owners(add_groups), numbers[pa:ad]
+        do, dp = owners(del_groups), numbers[ad:]
         n = rows + 1  # numbers are below it (+1 for `activate`'s spare entry)
         conflictor, _rows = _join(po, pp, do, dp, n)
         predecessor, add_rows = _join(po, pp, ao, ap, n)
@@ -157,10 +157,11 @@ class LinkPool:
         where[by_reverse] = np.searchsorted(unique, reverse_keys[by_reverse])
         where = np.minimum(where, max(len(unique) - 1, 0))
         found = unique[where] == reverse_keys if len(unique) else np.zeros(0, np.bool_)
+        names = tuple(map(attrgetter("name"), behaviours))
         return cls(
             behaviours=behaviours,
-            names=tuple(b.name for b in behaviours),
-            by_name={b.name: b for b in behaviours},
+            names=names,
+            by_name=dict(zip(names, behaviours, strict=True)),
             props=props,
             proposition_slots=n,
             pre_count=np.bincount(po, minlength=len(behaviours)),
