@@ -306,7 +306,9 @@ function showNetwork(network) {
       const existing = cy.getElementById(node.id);
       const energy = node.energy ?? (existing.nonempty() ? existing.data("energy") : undefined);
       const data = { id: node.id, name: node.name, kind: node.kind, energy, label: label(node.name, node.kind, energy) };
-      if (existing.nonempty()) existing.data(data);
+      // Setting data restyles and redraws the node even when nothing changed: set only
+      // the fields that differ (a refresh of the links mostly changes none).
+      if (existing.nonempty()) setChanged(existing, data);
       else cy.add({ group: "nodes", data: { ...data, share: 0 }, position: (positions && positions[node.id]) || { x: 0, y: 0 } });
     }
     if (positions) cy.nodes().forEach((n) => { if (positions[n.id()]) n.position(positions[n.id()]); });
@@ -343,6 +345,24 @@ function showNetwork(network) {
   document.body.dataset.layouts = String(Number(document.body.dataset.layouts || 0) + (changed ? 1 : 0));
   showEmpty();
   if (inspected) showDetails(inspected);
+}
+
+/** Set on `element` only those fields of `data` whose value differs from its own. */
+function setChanged(element, data) {
+  const changed = {};
+  let any = false;
+  for (const [k, v] of Object.entries(data)) {
+    if (k === "id" || element.data(k) === v) continue;
+    changed[k] = v;
+    any = true;
+  }
+  if (any) element.data(changed);
+}
+
+/** Give `element` the class `name` exactly when `wanted`; a no-op when it already agrees
+ * (a class change restyles the element). */
+function setClass(element, name, wanted) {
+  if (element.hasClass(name) !== wanted) element.toggleClass(name, wanted);
 }
 
 function updateShares() {
@@ -435,21 +455,32 @@ function goalSubnetwork(goal) {
 function applyView() {
   const goal = goalFilter.value;
   const query = searchInput.value.trim().toLowerCase();
+  // Each element's classes are worked out first and changed only where they differ, so
+  // a refresh that changes nothing restyles nothing.
+  const filtered = goal ? cy.elements().difference(goalSubnetwork(goal)) : cy.collection();
+  let faded = cy.collection();
+  if (focused) {
+    const node = cy.getElementById(nodeId("behaviour", focused));
+    if (node.nonempty()) faded = cy.elements().difference(node.closedNeighborhood());
+  }
+  let hits = cy.collection();
+  if (query) {
+    const out = new Set(filtered.map((e) => e.id()));
+    hits = cy.nodes().filter((n) => !out.has(n.id()) && n.data("name").toLowerCase().includes(query));
+    faded = faded.union(cy.elements().difference(hits).difference(hits.connectedEdges()));
+    searchResult.textContent = hits.length === 1 ? "1 node matches" : `${hits.length} nodes match`;
+  } else {
+    searchResult.textContent = "";
+  }
+  const ids = (collection) => new Set(collection.map((e) => e.id()));
+  const [inFiltered, inFaded, inHits] = [ids(filtered), ids(faded), ids(hits)];
   cy.batch(() => {
-    cy.elements().removeClass("filtered faded match");
-    if (goal) cy.elements().difference(goalSubnetwork(goal)).addClass("filtered");
-    if (focused) {
-      const node = cy.getElementById(nodeId("behaviour", focused));
-      if (node.nonempty()) cy.elements().difference(node.closedNeighborhood()).addClass("faded");
-    }
-    if (query) {
-      const hits = cy.nodes().filter((n) => !n.hasClass("filtered") && n.data("name").toLowerCase().includes(query));
-      hits.addClass("match");
-      cy.elements().difference(hits).difference(hits.connectedEdges()).addClass("faded");
-      searchResult.textContent = hits.length === 1 ? "1 node matches" : `${hits.length} nodes match`;
-    } else {
-      searchResult.textContent = "";
-    }
+    cy.elements().forEach((e) => {
+      const id = e.id();
+      setClass(e, "filtered", inFiltered.has(id));
+      setClass(e, "faded", inFaded.has(id));
+      setClass(e, "match", inHits.has(id));
+    });
   });
   focusButton.disabled = inspected === null;
   showAllButton.disabled = !focused && !goal && !query;
@@ -733,16 +764,33 @@ const showTick = throttle(() => {
   });
 }, ENERGY_MS);
 
+let linksStale = false;
+
 on("tick", (data) => {
   pendingEnergies = data;
-  showTick();
-  refreshTagsSoon();
-  refreshStateSoon();
   // The active links follow the world state; the network event only says when the
   // structure changed.
   const key = Array.isArray(data.state) ? data.state.join("\n") : null;
-  if (key !== null && truthKey !== null && key !== truthKey) refreshLinksSoon();
+  if (key !== null && truthKey !== null && key !== truthKey) linksStale = true;
   truthKey = key;
+  // A hidden tab draws nothing and fetches nothing; it catches up when shown again.
+  if (document.hidden) return;
+  showTick();
+  refreshTagsSoon();
+  refreshStateSoon();
+  if (linksStale) {
+    linksStale = false;
+    refreshLinksSoon();
+  }
+});
+document.addEventListener("visibilitychange", () => {
+  if (document.hidden) return;
+  showTick();
+  refreshState();
+  if (linksStale) {
+    linksStale = false;
+    refreshNetwork();
+  }
 });
 
 refreshState();
