@@ -197,6 +197,18 @@ def last_ticks(session: Session, *, run_id: int, count: int) -> list[TickRow]:
     return list(reversed(list(session.scalars(query))))
 
 
+def last_tick_columns(session: Session, *, run_id: int, count: int) -> list[Any]:
+    """`last_ticks` read as rows of (tick, selected, energies, goal_changes) only, without
+    ORM objects: what the Charts page's window needs, in a fraction of the time."""
+    query = (
+        select(TickRow.tick, TickRow.selected, TickRow.energies, TickRow.goal_changes)
+        .where(TickRow.run_id == run_id)
+        .order_by(TickRow.tick.desc())
+        .limit(count)
+    )
+    return list(reversed(session.execute(query).all()))
+
+
 def iter_ticks(session: Session, *, run_id: int, batch: int = 1_000) -> Iterator[TickRow]:
     """Every tick of the run in order, read `batch` rows at a time."""
     after = -1

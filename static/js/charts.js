@@ -419,12 +419,29 @@ function goalText(data) {
   return describeChange({ goal: goal.name ?? `goal ${goal.id}`, change: data.change, motivation: goal.motivation });
 }
 
+/** The JSON of a response charts_prefetch.js asked for, or `path` asked again through
+ * `api` when that failed (its errors are the ones to show). */
+async function prefetched(response, path) {
+  try {
+    const answer = await response;
+    if (answer.ok) return await answer.json();
+  } catch {
+    // asked again below
+  }
+  return api(path);
+}
+
 /** Load the last MAX_TICKS ticks in one request (columns, GET /api/history/window). */
 async function loadHistory() {
   loading = true;
   buffered = [];
   try {
-    const [runner, window_] = await Promise.all([api("/api/runner"), api(`/api/history/window?last=${MAX_TICKS}`)]);
+    const early = window.dbnChartsPrefetch;
+    window.dbnChartsPrefetch = null; // once: a restart reads the store again
+    const windowPath = `/api/history/window?last=${MAX_TICKS}`;
+    const [runner, window_] = early && early.last === MAX_TICKS
+      ? await Promise.all([prefetched(early.runner, "/api/runner"), prefetched(early.window, windowPath)])
+      : await Promise.all([api("/api/runner"), api(windowPath)]);
     if (runner && runner.run_id !== undefined) runId = runner.run_id;
     const count = window_.ticks.length;
     ticks = [...window_.ticks];

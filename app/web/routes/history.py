@@ -13,10 +13,11 @@ from __future__ import annotations
 
 import csv
 import io
-from collections.abc import Iterator
+import json
+from collections.abc import Iterator, Sequence
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Query
+from fastapi import APIRouter, Query, Response
 from fastapi.responses import StreamingResponse
 
 from app.settings import SQLITE_INT_MAX, SQLITE_INT_MIN
@@ -65,7 +66,7 @@ def get_history(
     return [history_item(row) for row in rows]
 
 
-def history_window(rows: list[TickRow]) -> dict[str, Any]:
+def history_window(rows: Sequence[Any]) -> dict[str, Any]:
     """Ticks as columns: ``energies[name][i]`` is the energy of `name` at ``ticks[i]``
     (null when it was not in the network), ``selected[i]`` an index into ``names`` or null."""
     names: dict[str, int] = {}
@@ -101,10 +102,18 @@ def get_history_window(
     last: Annotated[
         int, Query(ge=1, description="the last this many ticks (capped at history.page_limit)")
     ] = DEFAULT_LIMIT,
-) -> dict[str, Any]:
-    """The last `last` ticks of the current run as columns, oldest first."""
+) -> Response:
+    """The last `last` ticks of the current run as columns, oldest first.
+
+    Encoded here rather than through the response model (which stays the documented
+    shape): checking and converting 100 000 energies again took as long as reading them,
+    on the request the Charts page waits for (issue 9, item 7).
+    """
     last = min(last, service.settings.history.page_limit)
-    return history_window(repository.last_ticks(session, run_id=runner.run_id, count=last))
+    rows = repository.last_tick_columns(session, run_id=runner.run_id, count=last)
+    window = history_window(rows)
+    body = json.dumps(window, ensure_ascii=False, allow_nan=False, separators=(",", ":"))
+    return Response(body, media_type="application/json")
 
 
 def _cell(value: str | None) -> str:
