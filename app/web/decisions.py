@@ -18,7 +18,10 @@ world and the goals of the tick. The store keeps it compactly:
 "runner_up", "margin", "reason", "threshold", "iterations", "behaviours": [{"name",
 "energy", "executable", "bonus", "parts"}], "network": {"nodes", "links"}, "world",
 "goals"}``, network nodes with the tick's energies (goal nodes: the motivation the
-network saw).
+network saw). A tick in which a high-level behaviour ran its sub-network
+(`app.agent.hierarchy`) also has ``subnetworks`` (each level's path, sub-goals, selected
+behaviour, energies, executable behaviours, threshold and iterations, top down) and
+``executed`` (the low-level behaviour whose action ran); other ticks have ``[]`` and null.
 """
 
 from __future__ import annotations
@@ -44,6 +47,9 @@ class DecisionCapture:
     goals: list[dict[str, Any]]
     world: dict[str, Any]
     """`Agent.world()` after the tick."""
+    subnetworks: list[dict[str, Any]] = dataclasses.field(default_factory=list)
+    """The sub-networks' decisions under the selected behaviour, top down."""
+    executed: str | None = None
 
     def structure(self, kind: str) -> Any:
         return self.network if kind == "network" else self.goals
@@ -66,6 +72,8 @@ def capture(agent: Any, outcome: Any) -> DecisionCapture | None:
         network=record["network"],
         goals=agent.goals() if trusted else jsonable(agent.goals()),
         world=agent.world() if trusted else jsonable(agent.world()),
+        subnetworks=[level.as_dict() for level in getattr(outcome, "subnetworks", ())],
+        executed=getattr(outcome, "executed", None),
     )
 
 
@@ -93,6 +101,11 @@ def compact(capture: DecisionCapture, refs: Mapping[str, int]) -> dict[str, Any]
         ],
         "world": capture.world,
         "refs": dict(refs),
+        **(
+            {"subnetworks": capture.subnetworks, "executed": capture.executed}
+            if capture.subnetworks
+            else {}
+        ),
     }
 
 
@@ -134,6 +147,8 @@ def expand(
         "network": network_view(structures.get("network"), energies),
         "world": record["world"],
         "goals": goals,
+        "subnetworks": record.get("subnetworks", []),
+        "executed": record.get("executed"),
     }
 
 

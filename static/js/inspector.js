@@ -41,6 +41,9 @@ const legend = document.getElementById("insp-legend");
 const head = document.getElementById("insp-head");
 const body = document.getElementById("insp-body");
 const iterDetails = document.getElementById("insp-iter-details");
+const levels = document.getElementById("insp-levels");
+const levelList = document.getElementById("insp-level-list");
+const executedLabel = document.getElementById("insp-executed");
 const iterHint = document.getElementById("insp-iter-hint");
 const iterHead = document.getElementById("insp-iter-head");
 const iterBody = document.getElementById("insp-iter-body");
@@ -186,12 +189,37 @@ export function showDecision(r) {
     tr.append(cell("td", formatEnergy(sum), { className: "num", value: sum, attrs: { "data-field": "sum" } }));
     body.append(tr);
   }
+  showLevels(r);
   section.dataset.tick = String(r.tick);
   if (iterDetails.open) showIterations();
   else {
     clear(iterHead);
     clear(iterBody);
     iterHint.textContent = "";
+  }
+}
+
+/** The sub-networks' decisions of a tick (hierarchical networks): per level its path, the
+ * behaviour it selected and its behaviours by energy, executable ones marked. */
+function showLevels(r) {
+  const found = Array.isArray(r.subnetworks) ? r.subnetworks : [];
+  levels.hidden = found.length === 0;
+  clear(levelList);
+  executedLabel.textContent = r.executed ?? "none";
+  for (const level of found) {
+    const item = element("li");
+    item.dataset.path = (level.path || []).join(" › ");
+    const path = (level.path || []).map(String).join(" › ");
+    item.append(element("strong", { text: path }), document.createTextNode(`: selected ${level.selected ?? "none"}`));
+    const executable = new Set(level.executable || []);
+    const ranked = Object.entries(level.energies || {}).sort((a, b) => num(b[1]) - num(a[1]));
+    const list = element("ul");
+    for (const [name, energy] of ranked) {
+      const mark = executable.has(name) ? ", executable" : "";
+      list.append(element("li", { text: `${name}: ${formatEnergy(num(energy))}${mark}` }));
+    }
+    item.append(list);
+    levelList.append(item);
   }
 }
 

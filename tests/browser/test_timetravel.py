@@ -374,3 +374,45 @@ def test_every_page_in_the_past_when_checked_by_axe_then_no_violation_and_no_sid
         assert scroll_width <= width, (name, scroll_width)
         if width == 375:
             page.screenshot(path=screenshot_dir / f"timeline-{name}-375.png", full_page=True)
+
+
+def test_inspector_when_a_sub_network_decided_then_its_levels_are_listed(
+    live_server: Any, open_page: Any, screenshot_dir: Path
+) -> None:
+    """Hierarchical networks: at a tick where a high-level behaviour ran its sub-network,
+    the inspector lists each level's selection and energies, and the acting behaviour."""
+    server = live_server("breakfast", tick_rate=20)
+
+    def nested_tick() -> int | None:
+        last = runner_tick(server)
+        for tick in range(max(first_tick(server), last - 30), last + 1):
+            if tick_record(server, tick)["subnetworks"]:
+                return tick
+        return None
+
+    server.wait_for(nested_tick, "a tick decided inside a sub-network", 120)
+    server.api("POST", "/api/runner/pause")
+    tick = nested_tick()
+    assert tick is not None
+    record = tick_record(server, tick)
+    page = open_page(server.url + f"/network?tick={tick}")
+    shown(page, tick)
+    levels = page.locator("#insp-levels")
+    expect(levels).to_be_visible()
+    expect(page.locator("#insp-executed")).to_have_text(record["executed"] or "none")
+    items = page.locator("#insp-level-list > li")
+    expect(items).to_have_count(len(record["subnetworks"]))
+    first = record["subnetworks"][0]
+    expect(items.first).to_contain_text(f"selected {first['selected'] or 'none'}")
+    for name in first["energies"]:
+        expect(items.first).to_contain_text(name)
+    levels.screenshot(path=str(screenshot_dir / "inspector-subnetworks.png"))
+    # A tick without a sub-network hides the section.
+    plain = next(
+        t
+        for t in range(first_tick(server), runner_tick(server) + 1)
+        if not tick_record(server, t)["subnetworks"]
+    )
+    page.goto(server.url + f"/network?tick={plain}")
+    shown(page, plain)
+    expect(levels).to_be_hidden()

@@ -146,3 +146,31 @@ async def test_ticks_when_not_stored_then_404_with_what_is_stored(
         assert (response.status_code, response.json()["detail"]) == (404, "no run 77")
         assert (await client.get("/api/ticks/-1")).status_code == 422
         assert (await client.get("/api/ticks/2?run=1")).status_code == 200
+
+
+async def test_get_tick_when_a_sub_network_decided_then_both_levels_are_recorded(
+    real_settings: Callable[..., Settings],
+) -> None:
+    """In `breakfast` the high-level behaviours run their sub-networks: a stored tick in
+    which one did holds the top level's record and every sub-network's decision under it,
+    and the low-level behaviour that acted is one the sub-network selected."""
+    async with real_service(real_settings(scenario="breakfast")) as client:
+        nested: dict[str, Any] | None = None
+        plain: dict[str, Any] | None = None
+        for _ in range(120):
+            await steps(client, 1)
+            tick = (await client.get("/api/runner")).json()["tick"]
+            record = (await client.get(f"/api/ticks/{tick}")).json()
+            if record["subnetworks"]:
+                nested = nested or record
+            else:
+                plain = plain or record
+            if nested and plain:
+                break
+        assert nested is not None and plain is not None
+        level = nested["subnetworks"][0]
+        assert level["path"][0] == nested["selected"]
+        assert nested["executed"] == nested["subnetworks"][-1]["selected"]
+        assert nested["executed"] in nested["subnetworks"][-1]["executable"]
+        assert set(level["energies"]) >= set(level["executable"])
+        assert (plain["subnetworks"], plain["executed"]) == ([], None)
