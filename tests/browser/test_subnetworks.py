@@ -3,6 +3,7 @@ the breakfast world's nested networks are drawn and follow the ticks."""
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
 import pytest
@@ -34,8 +35,12 @@ def test_network_page_when_a_high_level_behaviour_runs_then_its_sub_networks_are
     boxes = panel.locator("details.subnetwork")
     expect(boxes).to_have_count(3)
     expect(boxes.nth(0).locator(":scope > summary strong")).to_have_text("Make Breakfast")
+    # the robot keeps running: a sub-goal may already hold when the page is read
     expect(boxes.nth(0).locator(":scope > .subnetwork-goals li")).to_have_text(
-        ["Tea (Tea Made): open", "Toast (Toast Made): open"]
+        [
+            re.compile(r"^Tea \(Tea Made\): (open|holds)$"),
+            re.compile(r"^Toast \(Toast Made\): (open|holds)$"),
+        ]
     )
     names = boxes.nth(1).locator(":scope > table tbody tr td:first-child").all_text_contents()
     assert names == ["Go to Teabag", "Pick up Teabag", "Go to Kettle", "Brew Tea"]
