@@ -3,8 +3,7 @@ and a real SQLite file (`app.web.control`, `app.web.routes.control`)."""
 
 from __future__ import annotations
 
-from collections.abc import AsyncIterator, Callable
-from contextlib import asynccontextmanager
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -13,7 +12,7 @@ import httpx
 import pytest
 
 from app.settings import Settings
-from app.web.app import create_app
+from tests.web.real import real_service, settings_maker
 from tests.web.test_load_persistence import crash_image
 
 pytestmark = pytest.mark.anyio
@@ -21,28 +20,9 @@ pytestmark = pytest.mark.anyio
 EXPLORE = "Move to Unexplored"
 
 
-@asynccontextmanager
-async def real_service(settings: Settings) -> AsyncIterator[httpx.AsyncClient]:
-    app = create_app(settings)
-    async with app.router.lifespan_context(app):
-        transport = httpx.ASGITransport(app=app)
-        async with httpx.AsyncClient(transport=transport, base_url="http://127.0.0.1") as client:
-            yield client
-
-
 @pytest.fixture
 def real_settings(database_url: str) -> Callable[..., Settings]:
-    def make(**overrides: Any) -> Settings:
-        values: dict[str, Any] = {
-            "database_url": database_url,
-            "scenario": "dbn-cake",
-            "seed": 0,
-            "start_running": False,
-            "tick_rate": 200.0,
-        }
-        return Settings(**{**values, **overrides})
-
-    return make
+    return settings_maker(database_url, tick_rate=200.0)
 
 
 async def step(client: httpx.AsyncClient) -> dict[str, Any]:

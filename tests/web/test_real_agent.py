@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import AsyncIterator, Callable
-from contextlib import asynccontextmanager
+from collections.abc import Callable
 from typing import Any
 
 import anyio
@@ -11,7 +10,7 @@ import httpx
 import pytest
 
 from app.settings import Settings
-from app.web.app import create_app
+from tests.web.real import real_service, settings_maker
 
 pytestmark = pytest.mark.anyio
 
@@ -19,27 +18,9 @@ MAX_TICKS = 600
 """More than the robot needs to find the kitchen in dbn-cake (seed 0: about 130 ticks)."""
 
 
-@asynccontextmanager
-async def real_service(settings: Settings) -> AsyncIterator[httpx.AsyncClient]:
-    app = create_app(settings)
-    async with app.router.lifespan_context(app):
-        transport = httpx.ASGITransport(app=app)
-        async with httpx.AsyncClient(transport=transport, base_url="http://127.0.0.1") as client:
-            yield client
-
-
 @pytest.fixture
 def real_settings(database_url: str) -> Callable[..., Settings]:
-    def make(**overrides: Any) -> Settings:
-        values: dict[str, Any] = {
-            "database_url": database_url,
-            "scenario": "dbn-cake",
-            "seed": 0,
-            "start_running": False,
-        }
-        return Settings(**{**values, **overrides})
-
-    return make
+    return settings_maker(database_url)
 
 
 async def step_until_discovered(client: httpx.AsyncClient, goal: str) -> dict[str, Any]:

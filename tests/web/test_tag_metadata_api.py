@@ -8,11 +8,10 @@ from collections.abc import Callable
 from typing import Any
 
 import anyio
-import httpx
 import pytest
 
 from app.settings import Settings
-from tests.web.test_real_agent import real_service
+from tests.web.real import real_service, steps
 
 pytestmark = pytest.mark.anyio
 
@@ -25,17 +24,12 @@ def settings(database_url: str) -> Callable[[str], Settings]:
     return make
 
 
-async def step(client: httpx.AsyncClient, count: int) -> None:
-    for _ in range(count):
-        assert (await client.post("/api/runner/step", json={})).status_code == 200
-
-
 async def test_tags_when_versions_and_expiry_then_metadata_and_reasons_listed(
     settings: Callable[[str], Settings],
 ) -> None:
     with anyio.fail_after(120):
         async with real_service(settings("office-versions")) as client:
-            await step(client, 70)
+            await steps(client, 70)
             tags: list[dict[str, Any]] = (await client.get("/api/tags")).json()
     printer = [t for t in tags if t["object"] == "printer"]
     assert [(t["accepted"], t["metadata"]["version"]) for t in printer] == [
@@ -62,7 +56,7 @@ async def test_network_when_ontology_then_nodes_carry_matches(
     with anyio.fail_after(120):
         async with real_service(settings("cafe-ontology")) as client:
             for _ in range(300):
-                await step(client, 1)
+                await steps(client, 1)
                 nodes = (await client.get("/api/network")).json()["nodes"]
                 brew = next((n for n in nodes if n["id"] == "Brew Coffee"), None)
                 if brew is not None:

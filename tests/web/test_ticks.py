@@ -2,15 +2,13 @@
 
 from __future__ import annotations
 
-from collections.abc import AsyncIterator, Callable
-from contextlib import asynccontextmanager
+from collections.abc import Callable
 from typing import Any
 
-import httpx
 import pytest
 
 from app.settings import Settings
-from app.web.app import create_app
+from tests.web.real import real_service, settings_maker, steps
 
 pytestmark = pytest.mark.anyio
 
@@ -39,33 +37,9 @@ PARTS = {
 }
 
 
-@asynccontextmanager
-async def real_service(settings: Settings) -> AsyncIterator[httpx.AsyncClient]:
-    app = create_app(settings)
-    async with app.router.lifespan_context(app):
-        transport = httpx.ASGITransport(app=app)
-        async with httpx.AsyncClient(transport=transport, base_url="http://127.0.0.1") as client:
-            yield client
-
-
 @pytest.fixture
 def real_settings(database_url: str) -> Callable[..., Settings]:
-    def make(**overrides: Any) -> Settings:
-        values: dict[str, Any] = {
-            "database_url": database_url,
-            "scenario": "dbn-cake",
-            "seed": 0,
-            "start_running": False,
-            "snapshot_every": 20,
-        }
-        return Settings(**{**values, **overrides})
-
-    return make
-
-
-async def steps(client: httpx.AsyncClient, count: int) -> None:
-    for _ in range(count):
-        assert (await client.post("/api/runner/step", json={})).status_code == 200
+    return settings_maker(database_url, snapshot_every=20)
 
 
 async def test_ticks_when_stored_then_record_adds_up_and_agrees_with_history(

@@ -3,15 +3,13 @@ real agent (`dbn-cake`, seed 0) and a real SQLite file."""
 
 from __future__ import annotations
 
-from collections.abc import AsyncIterator, Callable
-from contextlib import asynccontextmanager
+from collections.abc import Callable
 from typing import Any
 
-import httpx
 import pytest
 
 from app.settings import Settings
-from app.web.app import create_app
+from tests.web.real import real_service, settings_maker, steps
 
 pytestmark = pytest.mark.anyio
 
@@ -19,33 +17,9 @@ TICK = 135
 """A tick after the kitchen's tag is read (about tick 130): the robot goes to the eggs."""
 
 
-@asynccontextmanager
-async def real_service(settings: Settings) -> AsyncIterator[httpx.AsyncClient]:
-    app = create_app(settings)
-    async with app.router.lifespan_context(app):
-        transport = httpx.ASGITransport(app=app)
-        async with httpx.AsyncClient(transport=transport, base_url="http://127.0.0.1") as client:
-            yield client
-
-
 @pytest.fixture
 def real_settings(database_url: str) -> Callable[..., Settings]:
-    def make(**overrides: Any) -> Settings:
-        values: dict[str, Any] = {
-            "database_url": database_url,
-            "scenario": "dbn-cake",
-            "seed": 0,
-            "start_running": False,
-            "snapshot_every": 25,
-        }
-        return Settings(**{**values, **overrides})
-
-    return make
-
-
-async def steps(client: httpx.AsyncClient, count: int) -> None:
-    for _ in range(count):
-        assert (await client.post("/api/runner/step", json={})).status_code == 200
+    return settings_maker(database_url, snapshot_every=25)
 
 
 def decision_of(body: dict[str, Any]) -> dict[str, Any]:
