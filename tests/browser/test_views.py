@@ -161,12 +161,18 @@ def test_network_page_when_the_robot_learns_then_the_graph_grows_and_follows_eac
     expect(rows.filter(has_text="goal")).to_contain_text("Explore")
 
     # The selected behaviour shows the energy each link brought it at the last decision.
+    # It must still be drawn: a behaviour that served only a goal completed at that tick
+    # has left the network, so the runner is stepped until the selection is on the graph.
+    selected: str | None = None
     for _ in range(10):
-        selected = page.locator("#network-selected").text_content()
+        selected = page.evaluate(
+            "() => { const s = document.getElementById('network-selected').textContent;"
+            " return window.dbnGraph.getElementById('behaviour:' + s).nonempty() ? s : null; }"
+        )
         if selected and selected != "none":
             break
         server.api("POST", "/api/runner/step")
-        page.wait_for_timeout(300)
+        page.wait_for_timeout(500)
     assert selected and selected != "none"
     click_node(page, f"behaviour:{selected}")
     expect(page.locator("#details-name")).to_have_text(selected)
