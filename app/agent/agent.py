@@ -55,6 +55,9 @@ Options the agent reads from the scenario's `options` (the rest go to the engine
   keeps the goal strength its parameters were fitted with (γ·s·m per goal link);
 - `planning` w (default 0, the pure network): the hybrid look-ahead of
   `app.agent.lookahead` adds w·γ·m'·2^(−k) to the k-th behaviour of each goal's plan;
+- `avoid_traps` (default true; the `-thesis` scenarios set it false): dead-end avoidance
+  (`app.agent.traps`): an executable behaviour whose step would leave a goal taking part
+  unreachable with the known behaviours is not selected this tick (tick key `avoided`);
 - `subnetwork_activation` (`keep`, `reset`): hierarchical networks (`app.agent.hierarchy`):
   a selected high-level behaviour runs its own sub-network, whose low-level selection is
   what acts; the top-level intention stays on the high-level behaviour while it is under
@@ -110,6 +113,7 @@ from app.agent.progress import (
 )
 from app.agent.symbolic import FIND, Keys, SymbolicModel
 from app.agent.tags import Clock, TagRejection, WirelessTagManager, parse_time, source_words
+from app.agent.traps import MODELLED_KINDS, TrapGuard, Veto
 from app.agent.world_spec import WorldSpec
 from app.engine.links import build_links
 from app.engine.model import Behaviour, Goal, WorldState, normalise
@@ -130,6 +134,7 @@ AGENT_OPTIONS = frozenset(
         "relevance",
         "graded",
         "planning",
+        "avoid_traps",
         "stuck_window",
         "failure_window",
         "ontology",
@@ -226,6 +231,9 @@ class TickResult:
     """Goals taking part after this tick."""
     plan: tuple[str, ...] = ()
     """The look-ahead's (or the planner agent's) plan for the most wanted goal."""
+    avoided: tuple[dict[str, Any], ...] = ()
+    """Behaviours the dead-end guard kept from running (`app.agent.traps`): behaviour,
+    goals they would strand, reason."""
     tags_replaced: tuple[dict[str, Any], ...] = ()
     """Tags that replaced an older version of the same maker's tag: object, maker,
     version, previous, withdrawn (the behaviours the older version had taught)."""
@@ -406,6 +414,10 @@ class Agent:
             self.window, failure_window=None if failure is None else int(failure)
         )
         self.lookahead = Lookahead(self.planning)
+        self.avoid_traps = bool(options.get("avoid_traps", True))
+        self.guard = TrapGuard()
+        self.avoided: list[Veto] = []
+        self._guard_model: tuple[object, SymbolicModel] | None = None
         self.longest = longest_path_estimate(self.sim.grid, self.sim.config.robot)
         """D of graded observations (`environment`, (G-1))."""
         self.seen_objects: set[str] = set()
@@ -552,6 +564,7 @@ class Agent:
             progressed=progressed,
             taking_part=tuple(n for n, g in self.manager.goals.items() if g.takes_part),
             plan=next((p.plan.steps for p in self.plans if p.plan is not None), ()),
+            avoided=tuple(v.as_dict() for v in self.avoided),
             tags_replaced=tuple(start.replaced),
             subnetworks=descent.levels if descent is not None else (),
             executed=descent.leaf.name if descent is not None and descent.leaf else None,
@@ -602,12 +615,55 @@ class Agent:
                 walking = self.intention.behaviour if self.intention.moving else None
                 committed = [c for c in committed if c in nexts or c == walking]
         control = self.control
+        forbidden = set(control.forbidden)
+        self.avoided = self._traps(behaviours, goals, state) if self.avoid_traps else []
+        forced = control.forced_behaviour
+        forbidden.update(v.behaviour for v in self.avoided if v.behaviour != forced)
+        if self.avoided:
+            committed = [c for c in committed if c not in forbidden]
         return network.decide(
             state,
             committed=committed,
-            forbidden=control.forbidden,
-            forced=control.forced_behaviour,
+            forbidden=forbidden,
+            forced=forced,
             record=self.record_decisions,
+        )
+
+    def _traps(
+        self, behaviours: list[Behaviour], goals: list[Goal], state: WorldState
+    ) -> list[Veto]:
+        """The dead-end guard's vetoes among the executable behaviours whose step it
+        checks (`app.agent.traps`); no model is built while none is executable."""
+        candidates = [
+            b.name
+            for b in behaviours
+            if str((b.action or {}).get("type", "wait")) in ("pick_up", "use", "put_down", "wait")
+            and b.is_executable(state)
+        ]
+        if not candidates or not goals:
+            return []
+        serves = self.manager.serves()
+        kinds = {
+            name: str((r.behaviour.action or {}).get("type", "wait"))
+            for name, r in self.manager.behaviours.items()
+        }
+        unmodelled = frozenset(
+            goal
+            for name, served in serves.items()
+            if kinds.get(name, "wait") not in MODELLED_KINDS
+            for goal in served
+        )
+        signature = (self.manager.signature(), frozenset(self.seen_objects))
+        if self._guard_model is None or self._guard_model[0] != signature:
+            self._guard_model = (signature, self.model(behaviours, imagine=True))
+        return self.guard.vetoes(
+            self._guard_model[1],
+            state.keys,
+            candidates,
+            [(g.name, g.condition, g.motivation) for g in goals],
+            serves=serves,
+            unmodelled=unmodelled,
+            signature=signature,
         )
 
     def _controlled(self, tick: TickResult, forced: str | None, forbidden: list[str]) -> TickResult:
@@ -689,7 +745,9 @@ class Agent:
             self.anchor,
         )
 
-    def model(self, behaviours: list[Behaviour] | None = None) -> SymbolicModel:
+    def model(
+        self, behaviours: list[Behaviour] | None = None, *, imagine: bool = False
+    ) -> SymbolicModel:
         """The symbolic model of the known behaviours (all of them by default) as the
         robot knows the world now: remembered cells, objects it has seen."""
         if behaviours is None:
@@ -715,6 +773,7 @@ class Agent:
             never_findable=[names[i] for i in self.seen_objects if i in names],
             robot=self.sim.robot,
             walk=walk,
+            imagine=imagine,
         )
 
     def _see(self, sim: State) -> None:

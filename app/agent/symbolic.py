@@ -50,6 +50,11 @@ DEFAULT_NODE_BUDGET = 4000
 """Search nodes expanded at most per plan (the bounded cost per tick)."""
 FIND = "find "
 """Prefix of a find pseudo-step's name in a plan (`find Sugar`)."""
+LEARN = "learn "
+"""Prefix of a learn pseudo-step (`SymbolicModel(imagine=True)`)."""
+IMAGINED = "imagined "
+"""Prefix of an imagined step: a walk to or a pick-up of an object never seen, which its
+own tag usually teaches (`SymbolicModel(imagine=True)`)."""
 _USED = "\x00used "
 _HAND_EMPTY, _HAND_FULL, _UNEXPLORED = (normalise(p) for p in (HAND_EMPTY, HAND_FULL, UNEXPLORED))
 
@@ -98,6 +103,7 @@ class SymbolicModel:
         never_findable: Iterable[str] = (),
         robot: tuple[int, int] | None = None,
         walk: Callable[[tuple[int, int], tuple[int, int]], int | None] | None = None,
+        imagine: bool = False,
     ) -> None:
         """`objects`: object id → name, the names the robot's senses know (its sensed
         vocabulary; an action may name its target by either);
@@ -105,7 +111,13 @@ class SymbolicModel:
         names seen already (so exploring will not find them again); `robot`: the robot's
         cell now (where the first walk starts); `walk(a, b)`: the moves from cell a to a
         cell next to b on the robot's memory map (None: no known path; Manhattan
-        distance when not given)."""
+        distance when not given); `imagine`: add a walk to and a pick-up of every object a
+        known behaviour names that was never seen, where no known behaviour does them (its
+        own tag usually teaches them; the robot cannot know yet whether it can), and, while
+        `Unexplored`, a pseudo-step **learn p** for every proposition p that a known
+        behaviour needs, no known behaviour adds and the senses do not decide: a tag not
+        read yet may teach how to make it true (`settle` takes out those the robot has
+        seen true: one a tag stated, that a known step deletes and none restores)."""
         self.robot = robot
         self.walk = walk
         names = list(dict.fromkeys(objects.values()))
@@ -130,6 +142,27 @@ class SymbolicModel:
         self.wanted = sorted(n for n in wanted if n in self.display)
         """Objects that known behaviours name."""
         self.findable = [n for n in self.wanted if n not in seen]
+        self.learnable: list[str] = []
+        if imagine:
+            needed = {k for st in self.steps for k in st.pre.union(*st.options)}
+            made = {k for st in self.steps for k in self._adds(st)}
+            self.learnable = sorted(needed - made - self.sensed)
+            done = {(step.kind, step.target) for step in self.steps}
+            for name in self.findable:
+                shown = self.display[name]
+                for kind, verb in (("go_to", "Go to"), ("pick_up", "Pick up")):
+                    if (kind, name) not in done:
+                        self.steps.append(
+                            Step(
+                                f"{IMAGINED}{verb} {shown}",
+                                frozenset(),
+                                frozenset(),
+                                frozenset(),
+                                kind,
+                                name,
+                            )
+                        )
+        self.open_propositions = tuple(self.learnable)
 
     def _step(self, b: Behaviour) -> Step | None:
         data = b.action or {}
@@ -183,6 +216,9 @@ class SymbolicModel:
                         FIND_COST,
                     )
                 )
+            out.extend(
+                (LEARN + p, state | {p}, FIND_COST) for p in self.learnable if p not in state
+            )
         return out
 
     def apply(self, step: Step, state: Keys) -> Keys | None:
@@ -289,6 +325,8 @@ class SymbolicModel:
             return 0.0
         steps = [(s.pre | self._implicit(s), s.options, self._adds(s)) for s in self.steps]
         if optimistic:
+            if _UNEXPLORED in state:
+                steps.extend((frozenset(), (), frozenset({p})) for p in self.learnable)
             findable = set(self.findable)
             for name in self.wanted:
                 shown = self.display[name]
@@ -381,6 +419,52 @@ class SymbolicModel:
                 best[nxt] = total
                 heapq.heappush(frontier, (total + hn, next(counter), total, nxt, (*steps, name)))
         return None
+
+    def reachable(
+        self, state: Keys, goals: Sequence[str], *, budget: int = DEFAULT_NODE_BUDGET
+    ) -> bool | None:
+        """Whether some sequence of steps makes every goal true from `state`: greedy
+        best-first search on Σ h_add (optimistic, so a state it calls unreachable is one;
+        such states are pruned). True: a sequence was found; False: none exists (the
+        reachable states are exhausted); None: the budget of expansions ran out first."""
+        wanted = [normalise(g) for g in goals]
+        start = frozenset(state)
+        if all(w in start for w in wanted):
+            return True
+
+        def h(s: Keys) -> float:
+            return sum(self.relaxed_distance(s, g) for g in wanted)
+
+        h0 = h(start)
+        if h0 == float("inf"):
+            return False
+        counter = itertools.count()
+        frontier: list[tuple[float, int, Keys]] = [(h0, next(counter), start)]
+        seen = {start}
+        expanded = 0
+        while frontier:
+            if expanded >= budget:
+                return None
+            _h, _n, s = heapq.heappop(frontier)
+            expanded += 1
+            for _name, nxt, _c in self.successors(s):
+                if nxt in seen:
+                    continue
+                seen.add(nxt)
+                if all(w in nxt for w in wanted):
+                    return True
+                hn = h(nxt)
+                if hn < float("inf"):
+                    heapq.heappush(frontier, (hn, next(counter), nxt))
+        return False
+
+    def settle(self, true: Keys) -> None:
+        """Learnable propositions: the open ones not in `true` (what the robot sees now)."""
+        self.learnable = [p for p in self.open_propositions if p not in true]
+
+    def step(self, name: str) -> Step | None:
+        """The step of the known behaviour `name` (None: not modelled)."""
+        return next((s for s in self.steps if s.name == name), None)
 
 
 def _entry_cost(

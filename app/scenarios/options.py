@@ -139,6 +139,11 @@ class OptionsSpec(BaseModel):
         description="w: hybrid look-ahead, w·γ·m'·2^(−k) to the k-th behaviour of each goal's "
         "plan over known behaviours (app.agent.lookahead); 0 = the pure network",
     )
+    avoid_traps: StrictBool | None = Field(
+        None,
+        description="dead-end avoidance: never select a behaviour whose step leaves a goal "
+        "taking part unreachable with the known behaviours (default true; app.agent.traps)",
+    )
     stuck_window: StrictInt | None = Field(
         None,
         ge=1,

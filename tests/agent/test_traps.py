@@ -1,0 +1,219 @@
+"""The dead-end guard (`app.agent.traps`): which steps it vetoes, and which it must not."""
+
+from __future__ import annotations
+
+from app.agent.symbolic import DEFAULT_NODE_BUDGET, IMAGINED, LEARN, SymbolicModel
+from app.agent.traps import TrapGuard
+from app.engine.model import Behaviour, normalise
+
+
+def keys(*props: str) -> frozenset[str]:
+    return frozenset(normalise(p) for p in props)
+
+
+def go(name: str) -> Behaviour:
+    return Behaviour(
+        f"Go to {name}",
+        (f"{name} Found",),
+        (f"Near {name}",),
+        (),
+        {"type": "go_to", "target": name},
+    )
+
+
+def pick(name: str) -> Behaviour:
+    return Behaviour(
+        f"Pick up {name}",
+        (f"{name} Found", f"Near {name}", "Hand Empty"),
+        (f"Have {name}", "Hand Full"),
+        (f"Near {name}", "Hand Empty"),
+        {"type": "pick_up", "target": name},
+    )
+
+
+def put(name: str) -> Behaviour:
+    return Behaviour(
+        f"Put down {name}",
+        (f"Have {name}",),
+        ("Hand Empty", f"{name} Found"),
+        (f"Have {name}", "Hand Full"),
+        {"type": "put_down", "target": name},
+    )
+
+
+CUP = [
+    go("Cup"),
+    Behaviour(
+        "Put Tea Bag in Cup",
+        ("Have Tea Bag", "Cup Empty", "Near Cup"),
+        ("Tea Bag in Cup",),
+        ("Cup Empty",),
+        {"type": "use", "target": "Tea Bag"},
+    ),
+    Behaviour("Pour Water", ("Water Boiled", "Tea Bag in Cup", "Near Cup"), ("Water in Cup",), ()),
+    Behaviour(
+        "Add Milk",
+        ("Have Milk", "Water in Cup", "Near Cup"),
+        ("Tea Made",),
+        (),
+        {"type": "use", "target": "Milk"},
+    ),
+]
+KETTLE = [
+    go("Kettle"),
+    Behaviour("Boil Water", ("Near Kettle",), ("Water Boiled",), ()),
+]
+OBJECTS = {"cup": "Cup", "kettle": "Kettle", "tea-bag": "Tea Bag", "milk": "Milk"}
+TEA = [("Make Tea", "Tea Made", 1.0)]
+SERVES = {
+    b: frozenset({"Make Tea"})
+    for b in ("Pick up Milk", "Go to Milk", "Add Milk", "Put down Milk", "Pour Water")
+}
+
+
+def tea_model(behaviours: list[Behaviour], seen: list[str]) -> SymbolicModel:
+    return SymbolicModel(behaviours, OBJECTS, never_findable=seen, imagine=True)
+
+
+def vetoed(
+    model: SymbolicModel,
+    state: frozenset[str],
+    candidates: list[str],
+    *,
+    goals: list[tuple[str, str, float]] = TEA,
+    serves: dict[str, frozenset[str]] = SERVES,
+    unmodelled: frozenset[str] = frozenset(),
+) -> dict[str, tuple[str, ...]]:
+    found = TrapGuard().vetoes(
+        model, state, candidates, goals, serves=serves, unmodelled=unmodelled, signature=0
+    )
+    return {v.behaviour: v.goals for v in found}
+
+
+NEAR_MILK = keys("Unexplored", "Cup Found", "Milk Found", "Near Milk", "Hand Empty", "Cup Empty")
+
+
+def test_milk_first_with_one_hand_and_no_put_down_is_vetoed() -> None:
+    """The tea bag was never seen (its pick-up is imagined) and the kettle's tag not read
+    (Water Boiled is learnable): holding the milk, the tea bag can never be taken."""
+    model = tea_model([*CUP, go("Milk"), pick("Milk")], seen=["Cup", "Milk"])
+    assert f"{IMAGINED}Pick up Tea Bag" in {s.name for s in model.steps}
+    assert normalise("Water Boiled") in model.learnable
+    assert model.reachable(NEAR_MILK, ["Tea Made"]) is True
+    assert vetoed(model, NEAR_MILK, ["Pick up Milk"]) == {"Pick up Milk": ("Make Tea",)}
+
+
+def test_milk_with_put_down_known_is_not_vetoed() -> None:
+    model = tea_model([*CUP, go("Milk"), pick("Milk"), put("Milk")], seen=["Cup", "Milk"])
+    assert vetoed(model, NEAR_MILK, ["Pick up Milk"]) == {}
+
+
+def test_milk_last_is_not_vetoed() -> None:
+    """Water in the cup already: the milk is the last thing the tea needs."""
+    model = tea_model([*CUP, *KETTLE, go("Milk"), pick("Milk")], seen=["Cup", "Milk", "Kettle"])
+    state = keys("Cup Found", "Milk Found", "Near Milk", "Hand Empty", "Water in Cup")
+    assert vetoed(model, state, ["Pick up Milk"]) == {}
+
+
+def test_goal_unreachable_already_protects_nothing() -> None:
+    """Explored everywhere and no way to boil water known: the tea cannot be made anyway,
+    so nothing is vetoed for it (failing the goal is the progress tracker's job)."""
+    model = tea_model([*CUP, go("Milk"), pick("Milk"), go("Tea Bag"), pick("Tea Bag")], seen=[])
+    state = NEAR_MILK - keys("Unexplored") | keys("Tea Bag Found")
+    assert model.reachable(state, ["Tea Made"]) is False
+    assert vetoed(model, state, ["Pick up Milk"]) == {}
+
+
+def test_learn_steps_only_while_unexplored() -> None:
+    model = tea_model(CUP, seen=["Cup"])
+    names = {n for n, _s, _c in model.successors(keys("Unexplored"))}
+    assert f"{LEARN}{normalise('Water Boiled')}" in names
+    assert not any(n.startswith(LEARN) for n, _s, _c in model.successors(keys("Hand Empty")))
+
+
+GATE = [
+    go("Gate"),
+    go("Sheep"),
+    pick("Sheep"),
+    Behaviour("Close Gate", ("Gate Open", "Near Gate"), ("Gate Closed",), ("Gate Open",)),
+    Behaviour(
+        "Lead Sheep In",
+        ("Have Sheep", "Gate Open", "Near Gate"),
+        ("Sheep in Pen",),
+        (),
+        {"type": "use", "target": "Sheep"},
+    ),
+    Behaviour("Secure Pen", ("Sheep in Pen", "Gate Closed", "Near Gate"), ("Sheep Safe",), ()),
+]
+
+
+def test_a_trap_through_a_delete_list_not_the_hand() -> None:
+    """Closing the gate before the sheep is in: nothing opens it again."""
+    model = SymbolicModel(GATE, {"gate": "Gate", "sheep": "Sheep"}, imagine=True)
+    state = keys("Gate Found", "Near Gate", "Gate Open", "Sheep Found", "Hand Empty")
+    serves = {"Close Gate": frozenset({"Pen Sheep"})}
+    assert vetoed(
+        model, state, ["Close Gate"], goals=[("Pen Sheep", "Sheep Safe", 1.0)], serves=serves
+    ) == {"Close Gate": ("Pen Sheep",)}
+    sheep_in = state | keys("Sheep in Pen")
+    assert (
+        vetoed(
+            model, sheep_in, ["Close Gate"], goals=[("Pen Sheep", "Sheep Safe", 1.0)], serves=serves
+        )
+        == {}
+    )
+
+
+def test_a_step_for_a_more_wanted_goal_is_kept() -> None:
+    """Closing the gate also keeps the wolf out (wanted more than the sheep): allowed."""
+    model = SymbolicModel(
+        [*GATE, Behaviour("Bar Wolf", ("Gate Closed",), ("Wolf Out",), ())],
+        {"gate": "Gate", "sheep": "Sheep"},
+        imagine=True,
+    )
+    state = keys("Gate Found", "Near Gate", "Gate Open", "Sheep Found", "Hand Empty")
+    goals = [("Pen Sheep", "Sheep Safe", 0.5), ("Keep Wolf Out", "Wolf Out", 1.0)]
+    serves = {"Close Gate": frozenset({"Pen Sheep", "Keep Wolf Out"})}
+    assert vetoed(model, state, ["Close Gate"], goals=goals, serves=serves) == {}
+    less = [("Pen Sheep", "Sheep Safe", 1.0), ("Keep Wolf Out", "Wolf Out", 0.5)]
+    assert vetoed(model, state, ["Close Gate"], goals=less, serves=serves) == {
+        "Close Gate": ("Pen Sheep",)
+    }
+
+
+def test_unmodelled_goal_and_walks_are_never_vetoed() -> None:
+    model = SymbolicModel(GATE, {"gate": "Gate", "sheep": "Sheep"}, imagine=True)
+    state = keys("Gate Found", "Near Gate", "Gate Open", "Sheep Found", "Hand Empty")
+    goals = [("Pen Sheep", "Sheep Safe", 1.0)]
+    serves = {"Close Gate": frozenset({"Pen Sheep"})}
+    assert (
+        vetoed(
+            model,
+            state,
+            ["Close Gate"],
+            goals=goals,
+            serves=serves,
+            unmodelled=frozenset({"Pen Sheep"}),
+        )
+        == {}
+    )
+    assert vetoed(model, state, ["Go to Sheep", "Go to Gate"], goals=goals, serves=serves) == {}
+
+
+def test_budget_out_protects_nothing() -> None:
+    model = tea_model([*CUP, go("Milk"), pick("Milk")], seen=["Cup", "Milk"])
+    assert model.reachable(NEAR_MILK, ["Tea Made"], budget=1) is None
+    guard = TrapGuard(budget=1)
+    assert (
+        guard.vetoes(
+            model,
+            NEAR_MILK,
+            ["Pick up Milk"],
+            TEA,
+            serves=SERVES,
+            unmodelled=frozenset(),
+            signature=0,
+        )
+        == []
+    )
+    assert DEFAULT_NODE_BUDGET > 1
