@@ -113,7 +113,7 @@ from app.agent.progress import (
 )
 from app.agent.symbolic import FIND, Keys, SymbolicModel
 from app.agent.tags import Clock, TagRejection, WirelessTagManager, parse_time, source_words
-from app.agent.traps import MODELLED_KINDS, TrapGuard, Veto
+from app.agent.traps import GUARDED_KINDS, MODELLED_KINDS, TrapGuard, Veto
 from app.agent.world_spec import WorldSpec
 from app.engine.links import build_links
 from app.engine.model import Behaviour, Goal, WorldState, normalise
@@ -282,6 +282,7 @@ class TickResult:
             "progressed": list(self.progressed),
             "taking_part": list(self.taking_part),
             "plan": list(self.plan),
+            "avoided": [dict(v) for v in self.avoided],
             "tags_replaced": [dict(r) for r in self.tags_replaced],
             "control": dict(self.control),
             "breakpoints": [dict(b) for b in self.breakpoints],
@@ -479,6 +480,12 @@ class Agent:
 
         behaviours = self.manager.network_behaviours()
         goals = self.manager.network_goals(state, self.motivation_scale)
+        self.avoided = (
+            self._traps(behaviours, goals, state) if self.avoid_traps and choice is None else []
+        )
+        if self.avoided:
+            out = {v.behaviour for v in self.avoided} - {self.control.forced_behaviour}
+            behaviours = [b for b in behaviours if b.name not in out]
         signature = self.manager.signature()
         network_changed = signature != self.signature
         self.signature = signature
@@ -615,30 +622,21 @@ class Agent:
                 walking = self.intention.behaviour if self.intention.moving else None
                 committed = [c for c in committed if c in nexts or c == walking]
         control = self.control
-        forbidden = set(control.forbidden)
-        self.avoided = self._traps(behaviours, goals, state) if self.avoid_traps else []
-        forced = control.forced_behaviour
-        forbidden.update(v.behaviour for v in self.avoided if v.behaviour != forced)
-        if self.avoided:
-            committed = [c for c in committed if c not in forbidden]
         return network.decide(
             state,
             committed=committed,
-            forbidden=forbidden,
-            forced=forced,
+            forbidden=control.forbidden,
+            forced=control.forced_behaviour,
             record=self.record_decisions,
         )
 
     def _traps(
         self, behaviours: list[Behaviour], goals: list[Goal], state: WorldState
     ) -> list[Veto]:
-        """The dead-end guard's vetoes among the executable behaviours whose step it
-        checks (`app.agent.traps`); no model is built while none is executable."""
+        """The dead-end guard's vetoes among the network's behaviours whose step it checks
+        (`app.agent.traps`)."""
         candidates = [
-            b.name
-            for b in behaviours
-            if str((b.action or {}).get("type", "wait")) in ("pick_up", "use", "put_down", "wait")
-            and b.is_executable(state)
+            b.name for b in behaviours if str((b.action or {}).get("type", "wait")) in GUARDED_KINDS
         ]
         if not candidates or not goals:
             return []

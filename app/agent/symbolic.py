@@ -462,6 +462,23 @@ class SymbolicModel:
         """Learnable propositions: the open ones not in `true` (what the robot sees now)."""
         self.learnable = [p for p in self.open_propositions if p not in true]
 
+    def approach(self, step: Step, state: Keys) -> Keys | None:
+        """The state from which `step` runs: `state` itself, or, when all `step` lacks is
+        being next to one found object T, the state after walking to T (every other
+        `Near` false); None otherwise."""
+        if step.runs_in(state):
+            return state
+        unmet = step.pre - state
+        if len(unmet) != 1 or not all(not o.isdisjoint(state) for o in step.options):
+            return None
+        (key,) = unmet
+        target = next(
+            (n for n, shown in self.display.items() if normalise(near(shown)) == key), None
+        )
+        if target is None or normalise(found(self.display[target])) not in state:
+            return None
+        return frozenset({k for k in state if not self._is_near(k)} | {key})
+
     def step(self, name: str) -> Step | None:
         """The step of the known behaviour `name` (None: not modelled)."""
         return next((s for s in self.steps if s.name == name), None)

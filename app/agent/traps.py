@@ -9,16 +9,18 @@ the symbolic model of the known behaviours (`app.agent.symbolic`, never the true
     veto(B)  iff  ∃ G taking part:  reach(S, G)  ∧  ¬reach(S ⊕ B, G)
                   and no goal B serves that stays reachable after B is wanted more than G
 
-where S is the current state, S ⊕ B the state after B's step, and reach a search over the
-known behaviours plus the walk and pick-up that an object never seen usually teaches on
-its own tag (`SymbolicModel(imagine=True)`, optimistic about what the robot cannot know
-yet). A vetoed behaviour is not selected this tick (as if forbidden); the next best
-executable behaviour runs. Walks are never vetoed (the robot can always walk back) and
-neither is a step the model does not know how to apply. A goal that some behaviour serves
-through an action the model does not represent is never protected (the model could be
-wrong about it), and a search that runs out of budget protects nothing: the guard only
-vetoes what it has proved. Option `avoid_traps` (default on; the `-thesis` scenarios turn
-it off).
+where S is the current state (or, for a behaviour that lacks only being next to a found
+object, the state after walking there), S ⊕ B the state after B's step, and reach a
+search over the known behaviours plus the walk and pick-up that an object never seen
+usually teaches on its own tag (`SymbolicModel(imagine=True)`, optimistic about what the
+robot cannot know yet). A vetoed behaviour leaves the network for this tick, so it
+neither runs nor draws energy to the walk towards it (forbidding it alone left the robot
+walking back and forth between the seedling it may not pick up and the pot). Walks are
+never vetoed (the robot can always walk back) and neither is a step the model does not
+know how to apply. A goal that some behaviour serves through an action the model does not
+represent is never protected (the model could be wrong about it), and a search that runs
+out of budget protects nothing: the guard only vetoes what it has proved. Option
+`avoid_traps` (default on; the `-thesis` scenarios turn it off).
 """
 
 from __future__ import annotations
@@ -80,7 +82,7 @@ class TrapGuard:
         unmodelled: frozenset[str],
         signature: object,
     ) -> list[Veto]:
-        """The vetoes among `candidates` (executable behaviours); `goals` are (name,
+        """The vetoes among `candidates` (behaviours of the network); `goals` are (name,
         condition, motivation) of the goals taking part, `serves` behaviour → goals it
         serves, `unmodelled` the goals served through an action the model lacks. A
         proposition true in `state` is not learnable (`SymbolicModel.settle`): the robot
@@ -100,7 +102,8 @@ class TrapGuard:
             step = model.step(name)
             if step is None or step.kind not in GUARDED_KINDS:
                 continue
-            after = model.apply(step, state)
+            before = model.approach(step, state)
+            after = model.apply(step, before) if before is not None else None
             if after is None:
                 continue
             stranded = [g for g in protected if self.reach(model, after, g[1], signature) is False]

@@ -3,7 +3,7 @@
 `run_grid(spec, ticks=N, seed=S)` returns the JSON document
 
     {"ticks": [{"tick", "selected", "energies", "state", "position", "path", "learned",
-                "goal_changes", "committed", "action_ok", "faults"}, ...],
+                "goal_changes", "committed", "action_ok", "faults", "avoided"}, ...],
      "summary": {"ticks", "completed_goals", "all_goals_completed", "objective",
                  "objective_completed", "objective_tick", "optimal_ticks",
                  "ratio_to_optimal", "oscillation", "stuck", "failed_goals",
@@ -130,6 +130,7 @@ TICK_KEYS = (
     "committed",
     "action_ok",
     "faults",
+    "avoided",
 )
 """The fields of `TickResult.as_dict` a run records per tick, in this order."""
 HIERARCHY_KEYS = ("subnetworks", "executed", "succeeded")

@@ -181,6 +181,7 @@ def tick_event_data(result: Mapping[str, Any]) -> dict[str, Any]:
         "learned": result.get("learned", {"goals": [], "behaviours": []}),
         "contributions": result.get("contributions", []),
         "faults": result.get("faults", []),
+        "avoided": result.get("avoided", []),
         **select_keys(result, ("subnetworks", "executed", "succeeded")),
     }
 

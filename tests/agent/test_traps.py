@@ -217,3 +217,16 @@ def test_budget_out_protects_nothing() -> None:
         == []
     )
     assert DEFAULT_NODE_BUDGET > 1
+
+
+def test_a_trap_one_walk_away_is_vetoed_too() -> None:
+    """Standing at the cup: Pick up Milk is not executable yet, but all it lacks is being
+    next to the milk, so it is checked from there (and leaves the network, drawing no
+    energy to Go to Milk)."""
+    model = tea_model([*CUP, go("Milk"), pick("Milk")], seen=["Cup", "Milk"])
+    at_cup = NEAR_MILK - keys("Near Milk") | keys("Near Cup")
+    assert model.approach(model.step("Pick up Milk"), at_cup) == NEAR_MILK  # type: ignore[arg-type]
+    assert vetoed(model, at_cup, ["Pick up Milk"]) == {"Pick up Milk": ("Make Tea",)}
+    # lacking the empty hand as well, it is not one walk away: not checked
+    full = at_cup - keys("Hand Empty") | keys("Hand Full", "Have Cup")
+    assert model.approach(model.step("Pick up Milk"), full) is None  # type: ignore[arg-type]

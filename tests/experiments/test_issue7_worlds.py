@@ -45,7 +45,8 @@ def test_impossible_goal_when_beside_possible_one_then_it_fails_the_other_comple
 
 
 def test_ordering_trap_when_pure_network_picks_seedling_first_then_run_flagged_stuck() -> None:
-    summary = run_grid(world("garden-trap"), ticks=None, seed=2, record_ticks=False)["summary"]
+    pure = world("garden-trap", "options.avoid_traps=false")
+    summary = run_grid(pure, ticks=None, seed=2, record_ticks=False)["summary"]
     assert not summary["objective_completed"]
     stuck = summary["stuck"]
     assert stuck["detected"] and stuck["until_end"]
@@ -54,8 +55,24 @@ def test_ordering_trap_when_pure_network_picks_seedling_first_then_run_flagged_s
     assert summary["failed_goals"] == ["Plant Seedling"]
 
 
+def test_ordering_trap_when_dead_ends_avoided_then_seedling_waits_for_the_soil() -> None:
+    result = run_grid(world("garden-trap"), ticks=None, seed=2)
+    summary = result["summary"]
+    assert summary["objective_completed"]
+    assert not summary["stuck"]["detected"]
+    ticks = result["ticks"]
+    selected = [t["selected"] for t in ticks]
+    assert selected.index("Fill Pot") < selected.index("Pick up Seedling")
+    vetoes = [a for t in ticks for a in t["avoided"]]
+    assert vetoes and {a["behaviour"] for a in vetoes} == {"Pick up Seedling"}
+    assert all(a["goals"] == ["Plant Seedling"] for a in vetoes)
+    first = next(i for i, t in enumerate(ticks) if t["avoided"])
+    assert selected[first] != "Pick up Seedling"
+
+
 def test_ordering_trap_when_planning_on_then_soil_goes_in_first_and_seedling_is_planted() -> None:
-    result = run_grid(world("garden-trap", "options.planning=1"), ticks=None, seed=2)
+    planned = world("garden-trap", "options.planning=1", "options.avoid_traps=false")
+    result = run_grid(planned, ticks=None, seed=2)
     summary = result["summary"]
     assert summary["objective_completed"]
     assert not summary["stuck"]["detected"]
@@ -101,12 +118,18 @@ def test_motivation_order_when_less_wanted_goal_done_first_then_pair_out_of_orde
 @pytest.mark.slow
 @pytest.mark.timeout(1200)
 def test_ordering_trap_sweep_when_pure_then_every_failed_run_stuck_and_planning_wins_all() -> None:
-    pure = sweep(world("garden-trap"), range(30), progress=None)
-    planned = sweep(world("garden-trap", "options.planning=1"), range(30), progress=None)
+    pure = sweep(world("garden-trap", "options.avoid_traps=false"), range(30), progress=None)
+    planned = sweep(
+        world("garden-trap", "options.planning=1", "options.avoid_traps=false"),
+        range(30),
+        progress=None,
+    )
+    guarded = sweep(world("garden-trap"), range(30), progress=None)
     failed = round((1 - pure["success_rate"]) * 30)
     assert failed >= 3  # the trap is real
     assert pure["failed_runs"] == {"stuck": failed, "progressing": 0}
     assert planned["success_rate"] == 1.0
+    assert guarded["success_rate"] == 1.0
 
 
 @pytest.mark.slow

@@ -38,7 +38,7 @@ def test_options_when_name_unlike_any_then_no_suggestion_but_allowed_names() -> 
     with pytest.raises(ValidationError) as error:
         OptionsSpec.model_validate({"zzzz": 1})
     assert "did you mean" not in str(error.value)
-    assert "allowed: backend, commitment" in str(error.value)
+    assert "allowed: avoid_traps, backend, commitment" in str(error.value)
 
 
 @pytest.mark.parametrize(
