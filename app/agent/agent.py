@@ -419,6 +419,8 @@ class Agent:
         self.guard = TrapGuard()
         self.avoided: list[Veto] = []
         self._guard_model: tuple[object, SymbolicModel] | None = None
+        self.unvetoed: list[Behaviour] = []
+        """The network's behaviours this tick before the guard's vetoes took any out."""
         self.longest = longest_path_estimate(self.sim.grid, self.sim.config.robot)
         """D of graded observations (`environment`, (G-1))."""
         self.seen_objects: set[str] = set()
@@ -483,6 +485,7 @@ class Agent:
         self.avoided = (
             self._traps(behaviours, goals, state) if self.avoid_traps and choice is None else []
         )
+        self.unvetoed = behaviours
         if self.avoided:
             out = {v.behaviour for v in self.avoided} - {self.control.forced_behaviour}
             behaviours = [b for b in behaviours if b.name not in out]
@@ -603,7 +606,7 @@ class Agent:
         the robot turn back and forth on dbn-cake)."""
         self.plans = []
         if self.planning > 0 and goals:
-            model = self.model(behaviours)
+            model = self.model(self.unvetoed)  # a vetoed step may be a later step of a plan
             explorers = [b.name for b in behaviours if (b.action or {}).get("type") == "explore"]
             bonus, self.plans = self.lookahead.bonuses(
                 model,

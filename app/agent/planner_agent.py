@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from app.agent.agent import Agent
 from app.agent.lookahead import GoalPlan, Lookahead
 from app.agent.symbolic import FIND, Keys
+from app.agent.traps import Veto
 from app.engine.model import Behaviour, Goal, WorldState
 from app.engine.network import BehaviourNetwork, Decision
 
@@ -102,6 +103,12 @@ class PlannerAgent(Agent):
                 self.route = _Route(signature, list(plan.steps), states, done=1)
                 return self._decision(step, executable)
         return self._decision(explorers[0] if explorers else None, executable)
+
+    def _traps(
+        self, behaviours: list[Behaviour], goals: list[Goal], state: WorldState
+    ) -> list[Veto]:
+        """No dead-end guard: the plans see delete lists and the one hand already."""
+        return []
 
     def _decision(self, selected: str | None, executable: frozenset[str]) -> Decision:
         return Decision(
