@@ -654,9 +654,14 @@ class Agent:
             if kinds.get(name, "wait") not in MODELLED_KINDS
             for goal in served
         )
-        signature = (self.manager.signature(), frozenset(self.seen_objects))
+        signature = (
+            self.manager.signature(),
+            frozenset(self.seen_objects),
+            frozenset(self.tags.tags),
+        )
         if self._guard_model is None or self._guard_model[0] != signature:
-            self._guard_model = (signature, self.model(behaviours, imagine=True))
+            untagged = [n for i, n in self.object_names.items() if i not in self.tags.tags]
+            self._guard_model = (signature, self.model(behaviours, imagine=untagged))
         return self.guard.vetoes(
             self._guard_model[1],
             state.keys,
@@ -747,7 +752,7 @@ class Agent:
         )
 
     def model(
-        self, behaviours: list[Behaviour] | None = None, *, imagine: bool = False
+        self, behaviours: list[Behaviour] | None = None, *, imagine: list[str] | None = None
     ) -> SymbolicModel:
         """The symbolic model of the known behaviours (all of them by default) as the
         robot knows the world now: remembered cells, objects it has seen."""

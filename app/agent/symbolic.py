@@ -51,10 +51,10 @@ DEFAULT_NODE_BUDGET = 4000
 FIND = "find "
 """Prefix of a find pseudo-step's name in a plan (`find Sugar`)."""
 LEARN = "learn "
-"""Prefix of a learn pseudo-step (`SymbolicModel(imagine=True)`)."""
+"""Prefix of a learn pseudo-step (`SymbolicModel(imagine=...)`)."""
 IMAGINED = "imagined "
-"""Prefix of an imagined step: a walk to or a pick-up of an object never seen, which its
-own tag usually teaches (`SymbolicModel(imagine=True)`)."""
+"""Prefix of an imagined step: a walk to or a pick-up of an object whose tag was not read,
+which its own tag usually teaches (`SymbolicModel(imagine=...)`)."""
 _USED = "\x00used "
 _HAND_EMPTY, _HAND_FULL, _UNEXPLORED = (normalise(p) for p in (HAND_EMPTY, HAND_FULL, UNEXPLORED))
 
@@ -103,7 +103,7 @@ class SymbolicModel:
         never_findable: Iterable[str] = (),
         robot: tuple[int, int] | None = None,
         walk: Callable[[tuple[int, int], tuple[int, int]], int | None] | None = None,
-        imagine: bool = False,
+        imagine: Iterable[str] | None = None,
     ) -> None:
         """`objects`: object id → name, the names the robot's senses know (its sensed
         vocabulary; an action may name its target by either);
@@ -111,9 +111,10 @@ class SymbolicModel:
         names seen already (so exploring will not find them again); `robot`: the robot's
         cell now (where the first walk starts); `walk(a, b)`: the moves from cell a to a
         cell next to b on the robot's memory map (None: no known path; Manhattan
-        distance when not given); `imagine`: add a walk to and a pick-up of every object a
-        known behaviour names that was never seen, where no known behaviour does them (its
-        own tag usually teaches them; the robot cannot know yet whether it can), and, while
+        distance when not given); `imagine`: the objects whose tag the robot has not read
+        (never seen, or the read failed): add a walk to and a pick-up of each that a known
+        behaviour names, where no known behaviour does them (its own tag usually teaches
+        them; the robot cannot know yet whether it can), and, while
         `Unexplored`, a pseudo-step **learn p** for every proposition p that a known
         behaviour needs, no known behaviour adds and the senses do not decide: a tag not
         read yet may teach how to make it true (`settle` takes out those the robot has
@@ -143,12 +144,15 @@ class SymbolicModel:
         """Objects that known behaviours name."""
         self.findable = [n for n in self.wanted if n not in seen]
         self.learnable: list[str] = []
-        if imagine:
+        if imagine is not None:
+            untagged = {normalise(n) for n in imagine}
             needed = {k for st in self.steps for k in st.pre.union(*st.options)}
             made = {k for st in self.steps for k in self._adds(st)}
             self.learnable = sorted(needed - made - self.sensed)
             done = {(step.kind, step.target) for step in self.steps}
-            for name in self.findable:
+            for name in self.wanted:
+                if name not in untagged:
+                    continue
                 shown = self.display[name]
                 for kind, verb in (("go_to", "Go to"), ("pick_up", "Pick up")):
                     if (kind, name) not in done:

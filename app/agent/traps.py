@@ -12,7 +12,7 @@ the symbolic model of the known behaviours (`app.agent.symbolic`, never the true
 where S is the current state (or, for a behaviour that lacks only being next to a found
 object, the state after walking there), S ⊕ B the state after B's step, and reach a
 search over the known behaviours plus the walk and pick-up that an object never seen
-usually teaches on its own tag (`SymbolicModel(imagine=True)`, optimistic about what the
+usually teaches on its own tag (`SymbolicModel(imagine=...)`, optimistic about what the
 robot cannot know yet). A vetoed behaviour leaves the network for this tick, so it
 neither runs nor draws energy to the walk towards it (forbidding it alone left the robot
 walking back and forth between the seedling it may not pick up and the pot). Walks are

@@ -72,7 +72,8 @@ SERVES = {
 
 
 def tea_model(behaviours: list[Behaviour], seen: list[str]) -> SymbolicModel:
-    return SymbolicModel(behaviours, OBJECTS, never_findable=seen, imagine=True)
+    untagged = [n for n in OBJECTS.values() if n not in seen]
+    return SymbolicModel(behaviours, OBJECTS, never_findable=seen, imagine=untagged)
 
 
 def vetoed(
@@ -149,7 +150,7 @@ GATE = [
 
 def test_a_trap_through_a_delete_list_not_the_hand() -> None:
     """Closing the gate before the sheep is in: nothing opens it again."""
-    model = SymbolicModel(GATE, {"gate": "Gate", "sheep": "Sheep"}, imagine=True)
+    model = SymbolicModel(GATE, {"gate": "Gate", "sheep": "Sheep"}, imagine=[])
     state = keys("Gate Found", "Near Gate", "Gate Open", "Sheep Found", "Hand Empty")
     serves = {"Close Gate": frozenset({"Pen Sheep"})}
     assert vetoed(
@@ -169,7 +170,7 @@ def test_a_step_for_a_more_wanted_goal_is_kept() -> None:
     model = SymbolicModel(
         [*GATE, Behaviour("Bar Wolf", ("Gate Closed",), ("Wolf Out",), ())],
         {"gate": "Gate", "sheep": "Sheep"},
-        imagine=True,
+        imagine=[],
     )
     state = keys("Gate Found", "Near Gate", "Gate Open", "Sheep Found", "Hand Empty")
     goals = [("Pen Sheep", "Sheep Safe", 0.5), ("Keep Wolf Out", "Wolf Out", 1.0)]
@@ -182,7 +183,7 @@ def test_a_step_for_a_more_wanted_goal_is_kept() -> None:
 
 
 def test_unmodelled_goal_and_walks_are_never_vetoed() -> None:
-    model = SymbolicModel(GATE, {"gate": "Gate", "sheep": "Sheep"}, imagine=True)
+    model = SymbolicModel(GATE, {"gate": "Gate", "sheep": "Sheep"}, imagine=[])
     state = keys("Gate Found", "Near Gate", "Gate Open", "Sheep Found", "Hand Empty")
     goals = [("Pen Sheep", "Sheep Safe", 1.0)]
     serves = {"Close Gate": frozenset({"Pen Sheep"})}
@@ -230,3 +231,16 @@ def test_a_trap_one_walk_away_is_vetoed_too() -> None:
     # lacking the empty hand as well, it is not one walk away: not checked
     full = at_cup - keys("Hand Empty") | keys("Hand Full", "Have Cup")
     assert model.approach(model.step("Pick up Milk"), full) is None  # type: ignore[arg-type]
+
+
+def test_a_seen_object_whose_tag_was_not_read_is_still_imagined() -> None:
+    """The tea bag was seen but its tag read failed (table 3-1): its pick-up is imagined
+    all the same, so the milk first is still a dead end the guard can prove."""
+    behaviours = [*CUP, go("Milk"), pick("Milk")]
+    seen = ["Cup", "Milk", "Tea Bag"]
+    model = SymbolicModel(behaviours, OBJECTS, never_findable=seen, imagine=["Tea Bag", "Kettle"])
+    assert f"{IMAGINED}Pick up Tea Bag" in {s.name for s in model.steps}
+    state = NEAR_MILK | keys("Tea Bag Found")
+    assert vetoed(model, state, ["Pick up Milk"]) == {"Pick up Milk": ("Make Tea",)}
+    read = SymbolicModel(behaviours, OBJECTS, never_findable=seen, imagine=["Kettle"])
+    assert vetoed(read, state, ["Pick up Milk"]) == {}  # no known way to the tea bag at all
