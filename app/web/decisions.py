@@ -22,6 +22,8 @@ network saw). A tick in which a high-level behaviour ran its sub-network
 (`app.agent.hierarchy`) also has ``subnetworks`` (each level's path, sub-goals, selected
 behaviour, energies, executable behaviours, threshold and iterations, top down) and
 ``executed`` (the low-level behaviour whose action ran); other ticks have ``[]`` and null.
+``avoided`` lists the behaviours the dead-end guard kept out of the network that tick
+(`app.agent.traps`: behaviour, goals, reason; stored only when there are some).
 """
 
 from __future__ import annotations
@@ -50,6 +52,8 @@ class DecisionCapture:
     subnetworks: list[dict[str, Any]] = dataclasses.field(default_factory=list)
     """The sub-networks' decisions under the selected behaviour, top down."""
     executed: str | None = None
+    avoided: list[dict[str, Any]] = dataclasses.field(default_factory=list)
+    """Behaviours the dead-end guard kept out of the network (`app.agent.traps`)."""
 
     def structure(self, kind: str) -> Any:
         return self.network if kind == "network" else self.goals
@@ -74,6 +78,7 @@ def capture(agent: Any, outcome: Any) -> DecisionCapture | None:
         world=agent.world() if trusted else jsonable(agent.world()),
         subnetworks=[level.as_dict() for level in getattr(outcome, "subnetworks", ())],
         executed=getattr(outcome, "executed", None),
+        avoided=[dict(v) for v in getattr(outcome, "avoided", ())],
     )
 
 
@@ -106,6 +111,7 @@ def compact(capture: DecisionCapture, refs: Mapping[str, int]) -> dict[str, Any]
             if capture.subnetworks
             else {}
         ),
+        **({"avoided": capture.avoided} if capture.avoided else {}),
     }
 
 
@@ -149,6 +155,7 @@ def expand(
         "goals": goals,
         "subnetworks": record.get("subnetworks", []),
         "executed": record.get("executed"),
+        "avoided": record.get("avoided", []),
     }
 
 

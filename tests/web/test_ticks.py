@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -148,3 +149,22 @@ async def test_get_tick_when_a_sub_network_decided_then_both_levels_are_recorded
         assert nested["executed"] in nested["subnetworks"][-1]["executable"]
         assert set(level["energies"]) >= set(level["executable"])
         assert (plain["subnetworks"], plain["executed"]) == ([], None)
+
+
+async def test_get_tick_when_the_guard_kept_a_dead_end_out_then_the_record_says_why(
+    real_settings: Callable[..., Settings],
+) -> None:
+    """In the one-hand tea world the guard keeps Pick up Milk out of the network before the
+    water is in (seed 2, from tick 116); the stored record of such a tick names it with the
+    goal it would strand, and a tick before has none."""
+    world = str(Path(__file__).resolve().parents[1] / "worlds" / "tea-milk-last.json")
+    async with real_service(real_settings(scenario=world, seed=2)) as client:
+        await steps(client, 117)
+        before = (await client.get("/api/ticks/100")).json()
+        assert before["avoided"] == []
+        record = (await client.get("/api/ticks/117")).json()
+        assert [a["behaviour"] for a in record["avoided"]] == ["Pick up Milk"]
+        assert record["avoided"][0]["goals"] == ["Make Tea"]
+        assert "unreachable" in record["avoided"][0]["reason"]
+        names = {b["name"] for b in record["behaviours"]}
+        assert "Pick up Milk" not in names and "Go to Milk" in names
