@@ -185,6 +185,8 @@ class SymbolicModel:
             return None
         if kind in ("go_to", "pick_up") and target is None:
             return None
+        if kind == "use" and raw and target is None:
+            kind = "wait"  # an object the senses do not know: not the one in the hand
         return Step(
             b.name, frozenset(pre), frozenset(add), frozenset(delete), kind, target, options
         )

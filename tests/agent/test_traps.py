@@ -244,3 +244,34 @@ def test_a_seen_object_whose_tag_was_not_read_is_still_imagined() -> None:
     assert vetoed(model, state, ["Pick up Milk"]) == {"Pick up Milk": ("Make Tea",)}
     read = SymbolicModel(behaviours, OBJECTS, never_findable=seen, imagine=["Kettle"])
     assert vetoed(read, state, ["Pick up Milk"]) == {}  # no known way to the tea bag at all
+
+
+def test_use_of_an_object_the_senses_do_not_know_does_not_spend_the_hand() -> None:
+    """Load Toner names a toner no sense knows: it is a plain step, so holding the invoice
+    it can neither run by using the invoice up nor make filing look like a dead end."""
+    printer = [
+        go("Printer"),
+        Behaviour(
+            "Load Toner",
+            ("Have Toner", "Near Printer"),
+            ("Toner Loaded",),
+            (),
+            {"type": "use", "target": "Toner"},
+        ),
+        Behaviour("Print", ("Toner Loaded", "Near Printer"), ("Report Printed",), ()),
+        go("Cabinet"),
+        Behaviour(
+            "File",
+            ("Have Invoice", "Near Cabinet"),
+            ("Invoice Filed",),
+            (),
+            {"type": "use", "target": "Invoice"},
+        ),
+    ]
+    names = {"printer": "Printer", "cabinet": "Cabinet", "invoice": "Invoice"}
+    model = SymbolicModel(printer, names, imagine=[])
+    assert model.step("Load Toner").kind == "wait"  # type: ignore[union-attr]
+    state = keys("Printer Found", "Cabinet Found", "Have Invoice", "Hand Full", "Unexplored")
+    goals = [("Print Report", "Report Printed", 1.0), ("File Invoice", "Invoice Filed", 1.0)]
+    serves = {"File": frozenset({"File Invoice"})}
+    assert vetoed(model, state, ["File"], goals=goals, serves=serves) == {}
