@@ -29,6 +29,7 @@ const PART_COLOUR = {
 const section = document.getElementById("inspector");
 const tickLabel = document.getElementById("insp-tick");
 const reasonLabel = document.getElementById("insp-reason");
+const avoidedLabel = document.getElementById("insp-avoided");
 const facts = {
   selected: document.getElementById("insp-selected"),
   runnerUp: document.getElementById("insp-runner-up"),
@@ -143,6 +144,7 @@ export function showDecision(r) {
   const keys = partKeys(behaviours);
   tickLabel.textContent = String(r.tick);
   reasonLabel.textContent = reasonText(r);
+  showAvoided(r);
   facts.selected.textContent = r.selected ?? "none";
   facts.runnerUp.textContent = r.runner_up ?? "none";
   facts.margin.textContent = typeof r.margin === "number" ? formatEnergy(r.margin) : "–";
@@ -197,6 +199,15 @@ export function showDecision(r) {
     clear(iterBody);
     iterHint.textContent = "";
   }
+}
+
+/** The behaviours the dead-end guard kept out of the network this tick, and why. */
+function showAvoided(r) {
+  const found = Array.isArray(r.avoided) ? r.avoided : [];
+  avoidedLabel.hidden = found.length === 0;
+  avoidedLabel.textContent = found.length
+    ? `Kept out as dead ends: ${found.map((a) => `${a.behaviour} (${a.reason ?? "dead end"})`).join("; ")}.`
+    : "";
 }
 
 /** The sub-networks' decisions of a tick (hierarchical networks): per level its path, the

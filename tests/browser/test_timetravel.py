@@ -416,3 +416,25 @@ def test_inspector_when_a_sub_network_decided_then_its_levels_are_listed(
     page.goto(server.url + f"/network?tick={plain}")
     shown(page, plain)
     expect(levels).to_be_hidden()
+
+
+def test_inspector_when_the_guard_kept_a_dead_end_out_then_it_says_which_and_why(
+    live_server: Any, open_page: Any
+) -> None:
+    """The one-hand tea world, seed 0: from tick 137 the guard keeps Pick up Milk out
+    (`app.agent.traps`); the inspector names it and the goal it would strand, and says
+    nothing of the kind for an earlier tick."""
+    world = Path(__file__).resolve().parents[1] / "worlds" / "tea-milk-last.json"
+    server = live_server(str(world), tick_rate=50)
+    server.wait_for(lambda: runner_tick(server) >= 145, "145 ticks", 90)
+    server.api("POST", "/api/runner/pause")
+    assert tick_record(server, 140)["avoided"], "the guard vetoed nothing at tick 140"
+    page = open_page(server.url + "/network?tick=140")
+    shown(page, 140)
+    avoided = page.locator("#insp-avoided")
+    expect(avoided).to_be_visible()
+    expect(avoided).to_contain_text("Pick up Milk")
+    expect(avoided).to_contain_text("Make Tea unreachable")
+    page.goto(server.url + "/network?tick=100")
+    shown(page, 100)
+    expect(avoided).to_be_hidden()
