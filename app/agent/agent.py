@@ -105,6 +105,7 @@ from app.agent.network_manager import (
 )
 from app.agent.ontology import Ontology, known_terms
 from app.agent.progress import (
+    ACTION_RETRIES,
     GoalView,
     ProgressTracker,
     Verdict,
@@ -122,7 +123,7 @@ from app.engine.vocabulary import GoalStatus
 from app.scenarios.build import behaviour_from_spec
 from app.scenarios.schema import ScenarioSpec
 from app.sim.grid import Cell, bfs_distances, neighbours4
-from app.sim.perception import UNEXPLORED, found, have, near
+from app.sim.perception import HAND_EMPTY, HAND_FULL, UNEXPLORED, found, have, near
 from app.sim.world import Action, ActionType, GridWorld, State, StepResult
 
 log = logging.getLogger(__name__)
@@ -482,10 +483,19 @@ class Agent:
 
         behaviours = self.manager.network_behaviours()
         goals = self.manager.network_goals(state, self.motivation_scale)
+        suspended = self.progress.suspended_at(now)
+        if suspended:
+            behaviours = [b for b in behaviours if b.name not in suspended]
         self.avoided = (
             self._traps(behaviours, goals, state) if self.avoid_traps and choice is None else []
         )
         self.unvetoed = behaviours
+        self.avoided += [
+            Veto(
+                b, (), f"its action failed {ACTION_RETRIES} times in a row; left out until tick {t}"
+            )
+            for b, t in suspended.items()
+        ]
         if self.avoided:
             out = {v.behaviour for v in self.avoided} - {self.control.forced_behaviour}
             behaviours = [b for b in behaviours if b.name not in out]
@@ -658,6 +668,7 @@ class Agent:
             self.manager.signature(),
             frozenset(self.seen_objects),
             frozenset(self.tags.tags),
+            frozenset(b.name for b in behaviours),
         )
         if self._guard_model is None or self._guard_model[0] != signature:
             untagged = [n for i, n in self.object_names.items() if i not in self.tags.tags]
@@ -839,6 +850,22 @@ class Agent:
             action_failed=failed,
             message=message,
             unknown=self.sim.memory.unknown,
+            alternative=self._has_alternative,
+        )
+
+    def _has_alternative(self, name: str) -> bool:
+        """Whether a known behaviour other than `name`, not suspended, makes something that
+        `name` makes besides filling or emptying the hand (so suspending `name` leaves its
+        goals a way)."""
+        record = self.manager.behaviours.get(name)
+        if record is None:
+            return False
+        hand = {normalise(HAND_FULL), normalise(HAND_EMPTY)}
+        makes = record.behaviour.add_keys - hand
+        held = self.progress.suspended
+        return any(
+            other != name and other not in held and not makes.isdisjoint(r.behaviour.add_keys)
+            for other, r in self.manager.behaviours.items()
         )
 
     def _apply_verdict(self, verdict: Verdict) -> list[dict[str, Any]]:

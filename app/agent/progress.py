@@ -20,8 +20,10 @@ tick whose behaviour serves k goals taking part counts 1/k for each, so walking 
 that three goals need is no one goal's failure) becomes `failed`, with a reason; a goal
 that only waits for its turn never fails (two goals tried by turns in long walks, as in
 the alternation Go to Charger ↔ Go to Postbox, each get about half the ticks). A
-behaviour whose action fails
-`ACTION_RETRIES` times in a row fails the goals it serves. A failed goal leaves the
+behaviour whose action fails `ACTION_RETRIES` times in a row is **suspended**: it leaves
+the network for W · 2^(j−1) ticks after its j-th suspension, so another known behaviour
+that makes what it makes gets its turn (a jammed lock, and a crowbar); where there is no
+such alternative it also fails the goals it serves. A failed goal leaves the
 network with the behaviours serving only it (as a cancelled goal does), so the others
 proceed. It is **retried** (active again) as soon as something new is learned that serves
 it (rule 2), or after a back-off of F · 2^(k−1) ticks after its k-th failure.
@@ -35,7 +37,7 @@ the robot is not getting anywhere.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -142,6 +144,8 @@ class Verdict:
     """(goal, reason) for goals to mark failed."""
     retry: tuple[tuple[str, str], ...] = ()
     """(goal, why) for failed goals to make active again."""
+    suspend: tuple[str, ...] = ()
+    """Behaviours suspended this tick (their action failed `ACTION_RETRIES` times)."""
 
 
 class ProgressTracker:
@@ -154,6 +158,14 @@ class ProgressTracker:
         self.goals: dict[str, GoalProgress] = {}
         self.streak: tuple[str | None, int] = (None, 0)
         """(behaviour, consecutive failed actions)."""
+        self.suspended: dict[str, int] = {}
+        """Behaviour → the tick from which it may run again."""
+        self.suspensions: dict[str, int] = {}
+        """Behaviour → how often it was suspended."""
+
+    def suspended_at(self, tick: int) -> dict[str, int]:
+        """The behaviours suspended at `tick`, with the tick each may run again."""
+        return {b: until for b, until in self.suspended.items() if tick < until}
 
     def update(
         self,
@@ -164,13 +176,24 @@ class ProgressTracker:
         action_failed: bool,
         message: str,
         unknown: int,
+        alternative: Callable[[str], bool] | None = None,
     ) -> Verdict:
-        """Judge one tick (after the action): who progressed, who fails, who is retried."""
+        """Judge one tick (after the action): who progressed, who fails, who is retried,
+        which behaviour is suspended; `alternative(b)`: whether another known behaviour
+        makes what b makes (then b's goals do not fail with it)."""
         progressed: list[str] = []
         fail: list[tuple[str, str]] = []
         retry: list[tuple[str, str]] = []
         views = list(goals)
         failed_action = self._streak(selected, action_failed)
+        suspend: tuple[str, ...] = ()
+        if failed_action is not None:
+            j = self.suspensions.get(failed_action, 0) + 1
+            self.suspensions[failed_action] = j
+            self.suspended[failed_action] = tick + 1 + self.window * 2 ** (j - 1)
+            suspend = (failed_action,)
+            if alternative is not None and alternative(failed_action):
+                failed_action = None  # suspended only: the alternative gets its turn
         sharing = sum(1 for v in views if v.takes_part and selected in v.serving)
         for view in views:
             p = self.goals.setdefault(view.name, GoalProgress(last=tick, unknown=unknown))
@@ -233,7 +256,9 @@ class ProgressTracker:
             p = self.goals[name]
             # the record restarts from where the goal is now: being retried is no progress
             p.last, p.effort, p.best, p.retry_at = tick, 0.0, distances[name], None
-        return Verdict(tuple(progressed), tuple(fail), tuple(retry))
+        for b in [b for b, until in self.suspended.items() if tick + 1 >= until]:
+            del self.suspended[b]
+        return Verdict(tuple(progressed), tuple(fail), tuple(retry), suspend)
 
     def _streak(self, selected: str | None, failed: bool) -> str | None:
         """The behaviour whose action has just failed ACTION_RETRIES times in a row."""
@@ -254,9 +279,13 @@ class ProgressTracker:
             "failure_window": self.failure_window,
             "goals": {n: g.to_data() for n, g in self.goals.items()},
             "streak": [self.streak[0], self.streak[1]],
+            "suspended": dict(self.suspended),
+            "suspensions": dict(self.suspensions),
         }
 
     def load_data(self, data: Mapping[str, Any]) -> None:
         self.goals = {n: GoalProgress.from_data(g) for n, g in dict(data["goals"]).items()}
         streak = data["streak"]
         self.streak = (streak[0], int(streak[1]))
+        self.suspended = {str(k): int(v) for k, v in dict(data.get("suspended", {})).items()}
+        self.suspensions = {str(k): int(v) for k, v in dict(data.get("suspensions", {})).items()}

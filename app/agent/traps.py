@@ -42,9 +42,13 @@ class Veto:
 
     behaviour: str
     goals: tuple[str, ...]
+    why: str | None = None
+    """A reason other than a dead end (a suspended behaviour's, `app.agent.progress`)."""
 
     @property
     def reason(self) -> str:
+        if self.why is not None:
+            return self.why
         return f"would leave {', '.join(self.goals)} unreachable with the known behaviours"
 
     def as_dict(self) -> dict[str, object]:

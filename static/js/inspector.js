@@ -201,12 +201,12 @@ export function showDecision(r) {
   }
 }
 
-/** The behaviours the dead-end guard kept out of the network this tick, and why. */
+/** The behaviours kept out of the network this tick (dead ends, suspended actions), and why. */
 function showAvoided(r) {
   const found = Array.isArray(r.avoided) ? r.avoided : [];
   avoidedLabel.hidden = found.length === 0;
   avoidedLabel.textContent = found.length
-    ? `Kept out as dead ends: ${found.map((a) => `${a.behaviour} (${a.reason ?? "dead end"})`).join("; ")}.`
+    ? `Kept out of the network this tick: ${found.map((a) => `${a.behaviour} (${a.reason ?? "dead end"})`).join("; ")}.`
     : "";
 }
 

@@ -155,6 +155,41 @@ def test_tracker_when_action_fails_repeatedly_then_its_goal_fails() -> None:
     assert reasons == [f"Go to Charger failed {ACTION_RETRIES} times in a row: no known path"]
 
 
+def fail_action(tracker: ProgressTracker, first: int, *, alternative: bool) -> list[str]:
+    reasons: list[str] = []
+    for tick in range(first, first + ACTION_RETRIES):
+        verdict = tracker.update(
+            tick,
+            [view(5)],
+            selected="Charge",
+            action_failed=True,
+            message="jammed",
+            unknown=0,
+            alternative=lambda _b: alternative,
+        )
+        reasons += [r for _g, r in verdict.fail]
+    assert verdict.suspend == ("Charge",)
+    return reasons
+
+
+def test_tracker_when_action_fails_repeatedly_then_suspended_w_then_2w_ticks() -> None:
+    """W = 100: suspended from tick 4 (after failures at 1, 2, 3) to 103, free at 104; the
+    second time (failures at 200–202) for 2W = 200 ticks, free at 403."""
+    tracker = ProgressTracker(100)
+    assert fail_action(tracker, 1, alternative=True) == []  # another way: its goal goes on
+    assert tracker.suspended_at(4) == {"Charge": 104}
+    assert tracker.suspended_at(103) == {"Charge": 104}
+    assert tracker.suspended_at(104) == {}
+    snapshot = tracker.to_data()
+    restored = ProgressTracker(100)
+    restored.load_data(snapshot)
+    assert restored.suspended == tracker.suspended and restored.suspensions == {"Charge": 1}
+    reasons = fail_action(tracker, 200, alternative=False)
+    assert reasons == [f"Charge failed {ACTION_RETRIES} times in a row: jammed"]
+    assert tracker.suspended_at(202) == {"Charge": 403}
+    assert tracker.suspended_at(403) == {}
+
+
 def test_tracker_when_exploring_goal_then_progress_is_the_map() -> None:
     tracker = ProgressTracker(4)
     unknown = [100, 90, 90, 80]

@@ -74,3 +74,23 @@ def test_trap_world_sweep_when_guard_on_then_at_least_95_percent_and_off_then_tr
     pure = sweep(world(name, "options.avoid_traps=false"), range(20), progress=None, optimum=False)
     assert pure["success_rate"] < guarded["success_rate"]  # the trap is real
     assert pure["failed_runs"]["progressing"] == 0  # and every trapped run is flagged stuck
+
+
+def test_jammed_lock_when_key_fails_three_times_then_suspended_and_crowbar_used() -> None:
+    result = run_grid(world("chest-jammed"), ticks=None, seed=1)
+    summary = result["summary"]
+    assert summary["objective_completed"] and summary["failed_goals"] == []
+    assert summary["faults"]["action_failure"] == 3  # three tries, then it is left out
+    selected = [t["selected"] for t in result["ticks"]]
+    assert selected.count("Unlock with Key") == 3
+    assert "Force with Crowbar" in selected
+    held = [a for t in result["ticks"] for a in t["avoided"]]
+    assert held and all(a["behaviour"] == "Unlock with Key" for a in held)
+    assert "failed 3 times in a row" in held[0]["reason"]
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(1800)
+def test_jammed_lock_sweep_when_suspension_then_at_least_95_percent() -> None:
+    result = sweep(world("chest-jammed"), range(20), progress=None, optimum=False)
+    assert result["success_rate"] >= 0.95

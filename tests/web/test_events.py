@@ -22,6 +22,7 @@ TICK_KEYS = {
     "learned",
     "contributions",
     "faults",
+    "avoided",
 }
 
 
