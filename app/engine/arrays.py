@@ -2,10 +2,13 @@
 
 `LinkPool` holds every link a set of behaviours can have, as arrays — per family its
 source, target, proposition and fan-out N — and is made once per behaviour set (it
-depends on the behaviours' lists only, §2.2.4.2). A decision then masks the pool by the
-state (`ActiveState`: which propositions are true, which behaviours executable), takes
-the coefficients of `coefficients` as arrays (`ArrayPlan`, made once per view) and an
-iteration is a few array operations:
+depends on the behaviours' lists only, §2.2.4.2). What depends on the behaviours and the
+rule or the goals only is made once too and kept with the pool (`_static`: every
+possible link's coefficient; `_goal_rows`: every possible goal and protected-goal input).
+A decision then masks the pool by the state (`ActiveState`: which propositions are
+true, which behaviours executable), masks those coefficients by the links the state
+makes active (`ArrayPlan`, made once per view: a handful of gathers, no Python loop over
+rows), and an iteration is a few array operations:
 
     α' = α + e + Σ_spread c·α(source) − Σ_conflict taken,   α(t) = norm_π(α')
 
@@ -14,9 +17,9 @@ precondition row belongs to an entry (`LinkPool.pre_entry`); an entry is met whe
 its rows is true, predecessor and successor rows are active while their entry is not met,
 and environment and conflictor rows are divided by t(e), the entry's rows giving input.
 Graded observations multiply an environment row by its proposition's degree. Link
-objects are made only when something
-reads them (`NetworkView.links`, `Decision.links`). The numbers are those of the python
-reference (`spreading.maes`) up to summation order (tests/engine/test_backends.py).
+objects are made only when something reads them (`NetworkView.links`,
+`Decision.links`). The numbers are those of the python reference (`spreading.maes`) up
+to summation order (tests/engine/test_backends.py).
 """
 
 from __future__ import annotations
@@ -24,9 +27,10 @@ from __future__ import annotations
 import threading
 from collections import OrderedDict
 from collections.abc import Iterator, Mapping, Sequence
-from dataclasses import dataclass, field, replace
-from itertools import chain
-from operator import attrgetter, itemgetter
+from dataclasses import dataclass, field
+from functools import cached_property
+from itertools import chain, count, repeat
+from operator import attrgetter, is_, itemgetter
 from typing import Any
 
 import numpy as np
@@ -64,19 +68,15 @@ class Pairs:
     """The right row (a precondition row for successor links)."""
 
 
-def _join(
-    left_owner: Ints, left_prop: Ints, right_owner: Ints, right_prop: Ints, props: int
-) -> Pairs:
-    """Every (x, y, p) with (x, p) a left row, (y, p) a right row and x ≠ y, in the order
-    of the left rows, then of the right rows (the order `links.build_links` uses)."""
-    order = np.argsort(right_prop, kind="stable")
-    per_prop = np.bincount(right_prop, minlength=props)
-    starts = np.cumsum(per_prop) - per_prop
+def _join(left_owner: Ints, left_prop: Ints, right: _Groups) -> Pairs:
+    """Every (x, y, p) with (x, p) a left row, (y, p) a row of `right` and x ≠ y, in the
+    order of the left rows, then of the right rows (the order `links.build_links` uses)."""
+    per_prop = np.diff(right.start)
     counts = per_prop[left_prop]
     rows = np.repeat(np.arange(len(left_prop)), counts)
-    offsets = np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
-    right_rows = order[starts[left_prop][rows] + offsets]
-    target = right_owner[right_rows]
+    offsets = np.arange(len(rows)) - np.repeat(np.cumsum(counts) - counts, counts)
+    at = right.start[left_prop][rows] + offsets
+    right_rows, target = right.order[at], right.members[at]
     source = left_owner[rows]
     keep = source != target
     rows, source, target = rows[keep], source[keep], target[keep]
@@ -84,23 +84,55 @@ def _join(
     return Pairs(source, target, left_prop[rows], fan, counts[rows], rows, right_rows[keep])
 
 
+def _mirror(pairs: Pairs, right_count: int, left_per_prop: Ints) -> Pairs:
+    """The family y → x for p of a joined family x → y for p: the same pairs reversed
+    (the successor links are the predecessor links turned round), N counted per right
+    row (the links y → · for p), the receiving group the left side's."""
+    fan = np.bincount(pairs.right_row, minlength=right_count)[pairs.right_row]
+    return Pairs(
+        pairs.target,
+        pairs.source,
+        pairs.prop,
+        fan,
+        left_per_prop[pairs.prop],
+        pairs.right_row,
+        pairs.left_row,
+    )
+
+
+def _rows(behaviours: Sequence[Behaviour], attribute: str) -> tuple[list[str], Ints]:
+    """The keys of one list of every behaviour, flattened in order, and per behaviour
+    its number of them."""
+    lists = list(map(attrgetter(attribute), behaviours))
+    keys = list(map(itemgetter(0), chain.from_iterable(lists)))
+    return keys, np.fromiter(map(len, lists), np.int64, len(lists))
+
+
 @dataclass(frozen=True)
 class LinkPool:
     """Every possible link of a set of behaviours, as arrays (module docstring).
 
-    Behaviours are numbered by position, propositions (normalised) by first use.
+    Behaviours are numbered by position, propositions (normalised) by their first row
+    among the precondition, add and delete rows (so numbers are sparse, in order of
+    first use, and every one below `proposition_slots`).
     """
 
     behaviours: tuple[Behaviour, ...]
     names: tuple[str, ...]
     props: Mapping[str, int]
+    """Proposition (normalised) → its number."""
+    proposition_slots: int
+    """Length of a truth vector: above every number, the last entry a spare one for
+    the propositions of a state that no behaviour names."""
     pre_count: Ints
+    """M of the environment and successor links: per behaviour, its precondition
+    entries."""
     add_count: Ints
     delete_count: Ints
     pre_owner: Ints
     pre_prop: Ints
-    pre_label: tuple[str, ...]
-    """The behaviour's own spelling of each precondition (an environment link's source)."""
+    pre_rows: Ints
+    """Per behaviour, its precondition rows (alternatives counted one by one)."""
     environment_fan: Ints
     """N of the environment link of each precondition row: behaviours needing p."""
     adders: _Groups
@@ -115,96 +147,132 @@ class LinkPool:
     pair_target: Ints
     pair_reverse: Ints
     """Per pair x → y, the pair y → x, or -1 when there is none."""
-    pre_entry: Ints = field(default_factory=lambda: np.zeros(0, np.int64))
-    """Per precondition row, its entry (numbered over all behaviours)."""
-    entry_owner: Ints = field(default_factory=lambda: np.zeros(0, np.int64))
+    pre_entry: Ints
+    """Per precondition row, its entry (numbered over all behaviours; without OR
+    entries every row is an entry of its own)."""
+    entry_owner: Ints
     """Per entry, its behaviour."""
-    alternatives: bool = False
+    alternatives: bool
     """Whether some behaviour has an OR entry."""
-    position: Mapping[str, int] = field(default_factory=dict)
+    position: Mapping[str, int]
     """Behaviour name → position."""
-    by_name: Mapping[str, Behaviour] = field(default_factory=dict)
+    by_name: Mapping[str, Behaviour]
     memo: dict[Any, Any] = field(default_factory=dict, repr=False, compare=False)
-    """Coefficients per (rule, parameters, N reading), made on first use (`_static`)."""
+    """What is made once per pool and rule or goals (`_static`, `_goal_rows`)."""
 
     @classmethod
     def of(cls, behaviours: Sequence[Behaviour]) -> LinkPool:
         behaviours = tuple(behaviours)
-        pre_items = list(chain.from_iterable(map(attrgetter("pre_items"), behaviours)))
-        pre_keys, labels = zip(*pre_items, strict=True) if pre_items else ((), ())
-        add_keys = list(chain.from_iterable(map(attrgetter("add_keys"), behaviours)))
-        del_keys = list(chain.from_iterable(map(attrgetter("delete_keys"), behaviours)))
-        props = {k: i for i, k in enumerate(dict.fromkeys(chain(pre_keys, add_keys, del_keys)))}
-        number = props.__getitem__
-        everyone = np.arange(len(behaviours))
-
-        def owners(attribute: str) -> Ints:
-            counts = np.fromiter(
-                map(len, map(attrgetter(attribute), behaviours)), np.int64, len(behaviours)
+        size = len(behaviours)
+        pre_keys, pre_rows = _rows(behaviours, "pre_items")
+        add_keys, add_count = _rows(behaviours, "add_items")
+        del_keys, delete_count = _rows(behaviours, "delete_items")
+        props: dict[str, int] = {}
+        rows = len(pre_keys) + len(add_keys) + len(del_keys)
+        numbers = np.fromiter(
+            map(props.setdefault, chain(pre_keys, add_keys, del_keys), count()), np.int64, rows
+        )
+        n = rows + 1
+        pa, ad = len(pre_keys), len(pre_keys) + len(add_keys)
+        everyone = np.arange(size)
+        po, pp = np.repeat(everyone, pre_rows), numbers[:pa]
+        ao, ap = np.repeat(everyone, add_count), numbers[pa:ad]
+        do, dp = np.repeat(everyone, delete_count), numbers[ad:]
+        alternatives = any(map(attrgetter("alternatives"), behaviours))
+        if alternatives:
+            entry_counts = np.fromiter(
+                map(len, map(attrgetter("pre_entries"), behaviours)), np.int64, size
             )
-            return np.repeat(everyone, counts)
-
-        rows = (
-            owners("pre_items"),
-            np.fromiter(map(number, pre_keys), np.int64, len(pre_keys)),
-            owners("add_keys"),
-            np.fromiter(map(number, add_keys), np.int64, len(add_keys)),
-            owners("delete_keys"),
-            np.fromiter(map(number, del_keys), np.int64, len(del_keys)),
-        )
-        n = len(props)
-        po, pp, ao, ap, do, dp = rows
-        entry_counts = np.fromiter(
-            (len(b.pre_entries) for b in behaviours), np.int64, len(behaviours)
-        )
-        entry_start = np.cumsum(entry_counts) - entry_counts
-        pre_entry = np.fromiter(
-            chain.from_iterable(
-                (int(entry_start[i]) + e for e in b.pre_entry) for i, b in enumerate(behaviours)
-            ),
-            np.int64,
-            len(pp),
-        )
-        entry_size = np.bincount(pre_entry, minlength=int(entry_counts.sum()))
-        conflictor = _join(po, pp, do, dp, n)
-        predecessor = _join(po, pp, ao, ap, n)
-        if any(b.alternatives for b in behaviours):  # (OR-1): N = k(e) · #A(X)
+            local = np.fromiter(
+                chain.from_iterable(map(attrgetter("pre_entry"), behaviours)), np.int64, pa
+            )
+            pre_entry = local + np.repeat(np.cumsum(entry_counts) - entry_counts, pre_rows)
+            entry_owner = np.repeat(everyone, entry_counts)
+        else:  # every precondition its own entry (`model._entries`)
+            entry_counts, pre_entry, entry_owner = pre_rows, np.arange(pa), po
+        per_pre = np.bincount(pp, minlength=n)
+        adders, deleters = _groups(ao, ap, n), _groups(do, dp, n)
+        conflictor = _join(po, pp, deleters)
+        predecessor = _join(po, pp, adders)
+        successor = _mirror(predecessor, len(ap), per_pre)
+        if alternatives:  # (OR-1): N = k(e) · #A(X)
+            entry_size = np.bincount(pre_entry, minlength=len(entry_owner))
             k = entry_size[pre_entry[predecessor.left_row]]
-            predecessor = replace(
-                predecessor, fan=predecessor.fan * k, fan_all=predecessor.fan_all * k
+            predecessor = Pairs(
+                predecessor.source,
+                predecessor.target,
+                predecessor.prop,
+                predecessor.fan * k,
+                predecessor.fan_all * k,
+                predecessor.left_row,
+                predecessor.right_row,
             )
-        count = max(len(behaviours), 1)
-        keys = conflictor.source * count + conflictor.target
+        span = max(size, 1)
+        keys = conflictor.source * span + conflictor.target
         unique, conflict_pair = np.unique(keys, return_inverse=True)
-        reverse_keys = (unique % count) * count + unique // count
-        where = np.minimum(np.searchsorted(unique, reverse_keys), max(len(unique) - 1, 0))
+        reverse_keys = (unique % span) * span + unique // span
+        by_reverse = np.argsort(reverse_keys)  # sorted needles search faster
+        where = np.empty_like(by_reverse)
+        where[by_reverse] = np.searchsorted(unique, reverse_keys[by_reverse])
+        where = np.minimum(where, max(len(unique) - 1, 0))
         found = unique[where] == reverse_keys if len(unique) else np.zeros(0, np.bool_)
+        names = tuple(map(attrgetter("name"), behaviours))
         return cls(
             behaviours=behaviours,
-            names=tuple(b.name for b in behaviours),
-            position={b.name: i for i, b in enumerate(behaviours)},
-            by_name={b.name: b for b in behaviours},
+            names=names,
+            position=dict(zip(names, range(size), strict=True)),
+            by_name=dict(zip(names, behaviours, strict=True)),
             props=props,
+            proposition_slots=n,
             pre_count=entry_counts,
-            add_count=np.bincount(ao, minlength=len(behaviours)),
-            delete_count=np.bincount(do, minlength=len(behaviours)),
+            add_count=add_count,
+            delete_count=delete_count,
             pre_owner=po,
             pre_prop=pp,
-            pre_label=tuple(labels),
-            environment_fan=np.bincount(pp, minlength=n)[pp],
-            adders=_groups(ao, ap, n),
-            deleters=_groups(do, dp, n),
+            pre_rows=pre_rows,
+            environment_fan=per_pre[pp],
+            adders=adders,
+            deleters=deleters,
             predecessor=predecessor,
-            successor=_join(ao, ap, po, pp, n),
+            successor=successor,
             conflictor=conflictor,
             conflict_pair=conflict_pair.reshape(-1),
-            pair_source=unique // count,
-            pair_target=unique % count,
+            pair_source=unique // span,
+            pair_target=unique % span,
             pair_reverse=np.where(found, where, -1),
             pre_entry=pre_entry,
-            entry_owner=np.repeat(everyone, entry_counts),
-            alternatives=any(b.alternatives for b in behaviours),
+            entry_owner=entry_owner,
+            alternatives=alternatives,
         )
+
+    @cached_property
+    def pre_start(self) -> Ints:
+        """Per behaviour, its first precondition row (a behaviour's rows are contiguous)."""
+        start: Ints = np.cumsum(self.pre_rows) - self.pre_rows
+        return start
+
+    @cached_property
+    def spread_family(self) -> _SpreadFamily:
+        """The predecessor rows then the successor rows, the links that spread energy."""
+        pred, succ = self.predecessor, self.successor
+        return _SpreadFamily(
+            source=np.concatenate([pred.source, succ.source]),
+            target=np.concatenate([pred.target, succ.target]),
+            split=len(pred.source),
+            entry=self.pre_entry[pred.left_row],
+        )
+
+    @cached_property
+    def conflict_entry(self) -> Ints:
+        """Per conflictor row, the entry of its source's precondition (OR-2)."""
+        entry: Ints = self.pre_entry[self.conflictor.left_row]
+        return entry
+
+    @cached_property
+    def pair_reverse_row(self) -> tuple[Ints, Bools]:
+        """`pair_reverse` as an index (0 where there is none) and where there is one."""
+        reverse = self.pair_reverse
+        return np.maximum(reverse, 0), reverse >= 0
 
     @classmethod
     def shared(cls, behaviours: Sequence[Behaviour]) -> LinkPool:
@@ -217,9 +285,7 @@ class LinkPool:
         key = tuple(map(id, behaviours))
         with _SHARED_LOCK:
             pool = _SHARED.get(key)
-            if pool is not None and all(
-                a is b for a, b in zip(pool.behaviours, behaviours, strict=True)
-            ):
+            if pool is not None and all(map(is_, pool.behaviours, behaviours)):
                 _SHARED.move_to_end(key)
                 return pool
         pool = cls.of(behaviours)
@@ -230,28 +296,44 @@ class LinkPool:
         return pool
 
     def activate(self, state: WorldState) -> ActiveState:
-        """The pool under `state`: true propositions and executable behaviours."""
-        truth = np.zeros(len(self.props), dtype=np.bool_)
-        props = self.props
-        common = state.keys & props.keys()
-        if common:
-            found = itemgetter(*common)(props)
-            truth[list(found) if len(common) > 1 else [found]] = True
+        """The pool under `state`: true propositions and executable behaviours.
+
+        One dictionary look-up per true proposition (keys are interned,
+        `model.normalise`); a proposition no behaviour names goes to the spare last slot.
+        """
+        keys = state.keys
+        truth = np.zeros(self.proposition_slots, dtype=np.bool_)
+        truth[np.fromiter(map(self.props.get, keys, repeat(-1)), np.int64, len(keys))] = True
+        pre_true = truth[self.pre_prop]
         degree: Floats | None = None
         if state.degrees:
             degree = truth.astype(np.float64)
             for key, d in state.degrees.items():
-                p = props.get(key)
+                p = self.props.get(key)
                 if p is not None:
                     degree[p] = d
         met: Bools | None = None
+        count = len(self.names)
         if self.alternatives:
-            entries = len(self.entry_owner)
-            met = np.bincount(self.pre_entry[truth[self.pre_prop]], minlength=entries) > 0
-            unmet = np.bincount(self.entry_owner[~met], minlength=len(self.names))
+            met = np.bincount(self.pre_entry[pre_true], minlength=len(self.entry_owner)) > 0
+            unmet = np.bincount(self.entry_owner[~met], minlength=count)
         else:
-            unmet = np.bincount(self.pre_owner[~truth[self.pre_prop]], minlength=len(self.names))
-        return ActiveState(self, state, truth, unmet == 0, met, degree)
+            unmet = np.bincount(self.pre_owner[~pre_true], minlength=count)
+        return ActiveState(self, state, truth, unmet == 0, pre_true, met, degree)
+
+
+@dataclass(frozen=True)
+class _SpreadFamily:
+    """The predecessor rows of a pool, then its successor rows (`LinkPool.spread_family`):
+    row split + i is row i turned round (`_mirror`)."""
+
+    source: Ints
+    target: Ints
+    split: int
+    """Rows below it are predecessor links, the others successor links."""
+    entry: Ints
+    """Per predecessor row, the entry of its source's precondition (the entry of the
+    successor row split + i is that of row i)."""
 
 
 @dataclass(frozen=True)
@@ -260,6 +342,8 @@ class _Groups:
 
     start: Ints
     members: Ints
+    order: Ints
+    """The rows, sorted by proposition (stable): `members` is their owners."""
 
     def __getitem__(self, prop: int) -> Ints:
         return self.members[self.start[prop] : self.start[prop + 1]]
@@ -267,8 +351,9 @@ class _Groups:
 
 def _groups(owner: Ints, prop: Ints, props: int) -> _Groups:
     order = np.argsort(prop, kind="stable")
-    start = np.concatenate([[0], np.cumsum(np.bincount(prop, minlength=props))])
-    return _Groups(start.astype(np.int64), owner[order])
+    start = np.zeros(props + 1, np.int64)
+    np.cumsum(np.bincount(prop, minlength=props), out=start[1:])
+    return _Groups(start, owner[order], order)
 
 
 _SHARED: OrderedDict[tuple[int, ...], LinkPool] = OrderedDict()
@@ -292,6 +377,8 @@ class ActiveState:
     """Per proposition: true in the state."""
     executable: Bools
     """Per behaviour: every precondition entry holds (§2.2.4.2.3)."""
+    pre_true: Bools
+    """Per precondition row: its proposition is true."""
     entry_met: Bools | None = None
     """Per entry: one of its rows true (None when no behaviour has an OR entry: then a
     row's entry is met exactly when its proposition is true)."""
@@ -315,34 +402,56 @@ def _factor(mode: Division, weight: float, m: Ints) -> Floats:
     return weight * (0.5 * (1.0 + 1.0 / m))
 
 
+def _sums(index: Ints, weights: Floats | Bools, size: int) -> Floats:
+    """Σ of the weights per index, for indices below `size` (`np.bincount`, float)."""
+    total: Floats = np.bincount(index, weights=weights, minlength=size)  # type: ignore[assignment]
+    return total
+
+
 @dataclass
 class ArrayPlan:
-    """The coefficients of one view's active links, as arrays (`coefficients.Plan`'s twin)."""
+    """The coefficients of one view's active links, as arrays (`coefficients.Plan`'s twin).
+
+    Every family keeps the pool's rows: a link the state does not make has its row
+    masked off (`*_on`) and weighs nothing, so a plan is a few gathers and no compaction.
+    """
 
     names: tuple[str, ...]
     external: Floats
     """Total input from state, goals and protected goals per behaviour."""
-    inputs: list[tuple[LinkType, str, int, float]]
-    """Goal and protected-goal inputs: (type, goal, target, amount), for contributions."""
-    environment: tuple[Ints, Floats]
-    """Active precondition rows and their environment amounts, for contributions."""
-    spread: tuple[Ints, Ints, Floats, Bools]
-    """(source, target, coefficient, is-successor) of predecessor and successor links."""
+    environment: Floats
+    """Per precondition row, its environment input (0 when it gives none)."""
+    environment_on: Bools
+    """Per precondition row: an environment link X → A (X true or partly true)."""
+    goals: _GoalRows
+    goal_on: Bools
+    """Per goal row: that goal or protected-goal link is made in this state."""
+    spread_on: Bools
+    """Per row of `LinkPool.spread_family`: the link is active."""
+    spread_coefficient: Floats
+    """Per row of `LinkPool.spread_family`: its coefficient (read where active)."""
+    spread_weight: Floats
+    """The coefficient where the link is active, else 0 (what an iteration multiplies)."""
+    conflict_on: Bools
+    """Per conflictor row: active (its proposition true)."""
+    link_coefficient: Floats
+    """Per conflictor row: its coefficient (read where active), for the per-link limit."""
     pair_coefficient: Floats
     """Per pair of the pool, Σ of its active links' coefficients (0 when none is active)."""
     pair_active: Bools
     pair_mutual: Bools
-    conflict_rows: Ints
-    """The active conflictor rows, with `link_coefficient` for the per-link limit."""
-    link_coefficient: Floats
 
 
 @dataclass(frozen=True)
 class _Static:
-    """Coefficients that depend on the behaviours, rule and parameters only, per pool row
-    (None for the predecessor family when M is MAX(M, G), which depends on the state)."""
+    """Coefficients that depend on the behaviours, rule, parameters and environment
+    weights only, per pool row (None for the predecessor family when M is MAX(M, G),
+    which depends on the state)."""
 
     environment: Floats
+    """φ·f(M = #pre(A)) / N per precondition row (/ N when the rule divides by N)."""
+    environment_weight: Floats | None
+    """Per precondition row, its behaviour's `environment_weights` factor (None: all 1)."""
     spread: Floats | None
     """Predecessor rows, then successor rows."""
     successor: Floats
@@ -351,7 +460,15 @@ class _Static:
 
 def _static(pool: LinkPool, params: Parameters, options: MaesOptions) -> _Static:
     rule = options.rule
-    key = ("static", rule, params.phi, params.gamma, params.delta, options.conflictor_fan)
+    key = (
+        "static",
+        rule,
+        params.phi,
+        params.gamma,
+        params.delta,
+        options.conflictor_fan,
+        options.environment_weights,
+    )
     cached = pool.memo.get(key)
     if cached is not None:
         result: _Static = cached
@@ -375,8 +492,13 @@ def _static(pool: LinkPool, params: Parameters, options: MaesOptions) -> _Static
         if p_coef is not None and c_coef is not None:
             p_coef = p_coef / pred.fan
             c_coef = c_coef / _conflictor_fan(pool, options)
+    scale: Floats | None = None
+    if options.environment_weights:
+        by_name = options.weights
+        scale = np.array([by_name.get(name, 1.0) for name in pool.names])[pool.pre_owner]
     result = _Static(
         environment=env,
+        environment_weight=scale,
         spread=np.concatenate([p_coef, s_coef]) if p_coef is not None else None,
         successor=s_coef,
         conflictor=c_coef,
@@ -388,6 +510,86 @@ def _static(pool: LinkPool, params: Parameters, options: MaesOptions) -> _Static
 def _conflictor_fan(pool: LinkPool, options: MaesOptions) -> Ints:
     con = pool.conflictor
     return con.fan_all if options.conflictor_fan is ConflictorFan.ALL else con.fan
+
+
+@dataclass(frozen=True)
+class _GoalRows:
+    """Every goal and protected-goal input the goals can give, one row per (goal,
+    receiver), goals in order, each goal's goal links then its protected-goal links.
+
+    Goal Y → A: γ·m(Y)·f(M = #add(A)) / N, made while Y is false; protected goal
+    Y → A: −δ·m(Y)·f(M = #del(A)) / N, made while Y is true (N: the receivers).
+    """
+
+    goal: Ints
+    """Per row, the goal's position in `names`."""
+    names: tuple[str, ...]
+    receiver: Ints
+    amount: Floats
+    """Signed: what the row adds to its receiver's input when it is made."""
+    prop: Ints
+    """Per row, the goal's proposition."""
+    protected: Bools
+    """Per row: a protected-goal link (made while the proposition is true)."""
+    targets: Ints
+    """`LinkPool.pre_owner` then `receiver`: one `bincount` sums every external input."""
+    seeds: tuple[tuple[str, int, Ints], ...]
+    """(goal, proposition, its adders) of every goal with adders (`_goal_counts`)."""
+
+    def on(self, truth: Bools) -> Bools:
+        """Per row: the link is made (goal false, or protected goal true)."""
+        made: Bools = truth[self.prop] == self.protected
+        return made
+
+
+def _goal_rows(
+    pool: LinkPool, goals: Mapping[str, Goal], params: Parameters, options: MaesOptions
+) -> _GoalRows:
+    """The pool's `_GoalRows` for these goals, kept while the goals are equal."""
+    given = tuple(goals.values())
+    key = ("goals", options.rule.goal, options.rule.by_n, params.gamma, params.delta)
+    cached = pool.memo.get(key)
+    if cached is not None and cached[0] == given:
+        rows: _GoalRows = cached[1]
+        return rows
+    rule = options.rule
+    weights = link_weights(params)
+    parts: list[tuple[int, Ints, Floats, int, bool]] = []
+    seeds: list[tuple[str, int, Ints]] = []
+    names = tuple(goals)
+    for position, goal in enumerate(given):
+        if not goal.takes_part:
+            continue
+        p = pool.props.get(goal.key)
+        if p is None:
+            continue
+        for receivers, m, link_type, sign in (
+            (pool.adders[p], pool.add_count, LinkType.GOAL, 1.0),
+            (pool.deleters[p], pool.delete_count, LinkType.PROTECTED_GOAL, -1.0),
+        ):
+            if not len(receivers):
+                continue
+            amount = _factor(rule.goal, weights[link_type], m[receivers])
+            if rule.by_n:
+                amount = amount / len(receivers)
+            amount = amount * goal.motivation
+            parts.append((position, receivers, amount * sign, p, sign < 0))
+            if sign > 0:
+                seeds.append((goal.name, p, receivers))
+    receiver = np.concatenate([r for _g, r, _a, _p, _s in parts] or [np.zeros(0, np.int64)])
+    lengths = [len(r) for _g, r, _a, _p, _s in parts]
+    rows = _GoalRows(
+        goal=np.repeat(np.array([g for g, *_ in parts], np.int64), lengths),
+        names=names,
+        receiver=receiver.astype(np.int64),
+        amount=np.concatenate([a for _g, _r, a, _p, _s in parts] or [np.zeros(0)]),
+        prop=np.repeat(np.array([p for _g, _r, _a, p, _s in parts], np.int64), lengths),
+        protected=np.repeat(np.array([s for *_, s in parts], np.bool_), lengths),
+        targets=np.concatenate([pool.pre_owner, receiver]).astype(np.int64),
+        seeds=tuple(seeds),
+    )
+    pool.memo[key] = (given, rows)
+    return rows
 
 
 def plan_arrays(view: NetworkView, params: Parameters, options: MaesOptions) -> ArrayPlan:
@@ -407,133 +609,88 @@ def _make_plan(
 ) -> ArrayPlan:
     pool, truth = active.pool, active.truth
     static = _static(pool, params, options)
-    count = len(pool.names)
+    by_n = options.rule.by_n
     # Environment X → A per true precondition: φ·f(M = #pre(A)) / N · w(A), times the
     # degree d(X) and divided by t(e) (OR-2) for OR entries and graded observations.
     degree = active.degree
+    env = static.environment
+    live: Floats | None = None
     if degree is None:
-        env_rows = np.flatnonzero(truth[pool.pre_prop])
+        env_on = active.pre_true
     else:
-        env_rows = np.flatnonzero(degree[pool.pre_prop] > 0)
-    env_target = pool.pre_owner[env_rows]
-    env = static.environment[env_rows]
-    live: Ints | None = None
+        env_degree = degree[pool.pre_prop]
+        env_on = env_degree > 0
     if pool.alternatives or degree is not None:
-        live = np.maximum(np.bincount(pool.pre_entry[env_rows], minlength=len(pool.entry_owner)), 1)
+        live = np.maximum(_sums(pool.pre_entry, env_on, len(pool.entry_owner)), 1.0)
         if degree is not None:
-            env = env * degree[pool.pre_prop[env_rows]]
-        if options.rule.by_n:
-            env = env / live[pool.pre_entry[env_rows]]
-    if options.environment_weights:
-        by_name = options.weights
-        scale = np.array([by_name.get(name, 1.0) for name in pool.names])
-        env = env * scale[env_target]
-    external = np.bincount(env_target, weights=env, minlength=count).astype(np.float64)
-    inputs, seeds = _goal_inputs(pool, active, goals, params, options, external=external)
+            env = env * env_degree
+        if by_n:
+            env = env / live[pool.pre_entry]
+    if static.environment_weight is not None:
+        env = env * static.environment_weight
+    if degree is None:
+        env = env * env_on
+    goal_rows = _goal_rows(pool, goals, params, options)
+    goal_on = goal_rows.on(truth)
+    external = _sums(
+        goal_rows.targets, np.concatenate([env, goal_rows.amount * goal_on]), len(pool.names)
+    )
     # Between behaviours: predecessor for a false precondition, successor from an
     # executable behaviour for a false added proposition, conflictor for a true one.
-    pred, succ, con = pool.predecessor, pool.successor, pool.conflictor
+    family, con = pool.spread_family, pool.conflictor
+    split = family.split
     met = active.entry_met
+    spread_on = np.empty(2 * split, np.bool_)
+    pred_on = spread_on[:split]
     if met is None:
-        pred_on = ~truth[pred.prop]
-        succ_on = ~truth[succ.prop] & active.executable[succ.source]
+        np.logical_not(truth[pool.predecessor.prop], out=pred_on)
     else:  # an alternative's maker helps only while its entry is not met (OR-1, OR-3)
-        pred_on = ~met[pool.pre_entry[pred.left_row]]
-        succ_on = (
-            ~truth[succ.prop]
-            & active.executable[succ.source]
-            & ~met[pool.pre_entry[succ.right_row]]
-        )
-    spread_on = np.concatenate([pred_on, succ_on])
-    spread_rows = np.flatnonzero(spread_on)
-    con_rows = np.flatnonzero(truth[con.prop])
-    if params.gamma == 0 and (len(spread_rows) or len(con_rows)):
+        np.logical_not(met[family.entry], out=pred_on)
+    # the successor rows are the predecessor rows reversed (`_mirror`): the same x, y, p
+    # (an unmet entry has no true row), from y when y is executable
+    np.logical_and(pred_on, active.executable[pool.predecessor.target], out=spread_on[split:])
+    conflict_on = truth[con.prop]
+    if params.gamma == 0 and (spread_on.any() or conflict_on.any()):
         check_gamma(params)
-    sources = np.concatenate([pred.source, succ.source])[spread_rows]
-    targets = np.concatenate([pred.target, succ.target])[spread_rows]
     if static.spread is not None and static.conflictor is not None:
-        s_coef = static.spread[spread_rows]
-        c_coef = static.conflictor[con_rows]
+        s_coef, c_coef = static.spread, static.conflictor
     else:
         s_coef, c_coef = _with_goal_counts(
             pool,
             params,
             options,
-            seeds=seeds,
-            pred_on=pred_on,
-            spread_rows=spread_rows,
-            con_rows=con_rows,
+            goal_rows=goal_rows,
+            truth=truth,
+            spread_on=spread_on,
             successor=static.successor,
         )
-    if live is not None and options.rule.by_n:  # (OR-2): N = t(e)·N(X) (+1 for x, "all")
-        base = _conflictor_fan(pool, options)[con_rows]
-        fan = con.fan[con_rows]
-        t = live[pool.pre_entry[con.left_row[con_rows]]]
+    if live is not None and by_n:  # (OR-2): N = t(e)·N(X) (+1 for x, "all")
+        base = _conflictor_fan(pool, options)
+        fan = con.fan
+        t = live[pool.conflict_entry]
         c_coef = c_coef * (base / (fan * t + (base - fan)))
-    pair_of = pool.conflict_pair[con_rows]
     pairs = len(pool.pair_source)
-    pair_coefficient = np.bincount(pair_of, weights=c_coef, minlength=pairs).astype(np.float64)
-    pair_active = np.bincount(pair_of, minlength=pairs) > 0
-    reverse = pool.pair_reverse
-    mutual = pair_active & (reverse >= 0) & pair_active[np.maximum(reverse, 0)]
+    pair_coefficient = _sums(pool.conflict_pair, c_coef * conflict_on, pairs)
+    pair_active = np.zeros(pairs, np.bool_)
+    pair_active[pool.conflict_pair[conflict_on]] = True
+    reverse, has_reverse = pool.pair_reverse_row
+    mutual = pair_active & has_reverse & pair_active[reverse]
     return ArrayPlan(
         names=pool.names,
         external=external,
-        inputs=inputs,
-        environment=(env_rows, env),
-        spread=(sources, targets, s_coef, spread_rows >= len(pred.source)),
+        environment=env,
+        environment_on=env_on,
+        goals=goal_rows,
+        goal_on=goal_on,
+        spread_on=spread_on,
+        spread_coefficient=s_coef,
+        spread_weight=s_coef * spread_on,
+        conflict_on=conflict_on,
+        link_coefficient=c_coef,
         pair_coefficient=pair_coefficient,
         pair_active=pair_active,
         pair_mutual=mutual,
-        conflict_rows=con_rows,
-        link_coefficient=c_coef,
     )
-
-
-def _goal_inputs(
-    pool: LinkPool,
-    active: ActiveState,
-    goals: Mapping[str, Goal],
-    params: Parameters,
-    options: MaesOptions,
-    *,
-    external: Floats,
-) -> tuple[list[tuple[LinkType, str, int, float]], dict[str, Ints]]:
-    """Goal Y → A: γ·m(Y)·f(M = #add(A)) / N; protected goal: −δ·m(Y)·f(#del(A)) / N.
-
-    Adds them to `external`; returns them per link and the goal links' targets (seeds).
-    """
-    rule = options.rule
-    weights = link_weights(params)
-    inputs: list[tuple[LinkType, str, int, float]] = []
-    seeds: dict[str, Ints] = {}
-    true = active.state.keys
-    for goal in goals.values():
-        if not goal.takes_part:
-            continue
-        p = pool.props.get(goal.key)
-        if p is None:
-            continue
-        protected = goal.key in true
-        receivers = (pool.deleters if protected else pool.adders)[p]
-        if not len(receivers):
-            continue
-        link_type = LinkType.PROTECTED_GOAL if protected else LinkType.GOAL
-        m = (pool.delete_count if protected else pool.add_count)[receivers]
-        amount = _factor(rule.goal, weights[link_type], m)
-        if rule.by_n:
-            amount = amount / len(receivers)
-        amount = amount * goal.motivation
-        if protected:
-            amount = -amount
-        else:
-            seeds[goal.name] = receivers
-        np.add.at(external, receivers, amount)
-        inputs.extend(
-            (link_type, goal.name, j, a)
-            for j, a in zip(receivers.tolist(), amount.tolist(), strict=True)
-        )
-    return inputs, seeds
 
 
 def _with_goal_counts(
@@ -541,53 +698,51 @@ def _with_goal_counts(
     params: Parameters,
     options: MaesOptions,
     *,
-    seeds: Mapping[str, Ints],
-    pred_on: Bools,
-    spread_rows: Ints,
-    con_rows: Ints,
+    goal_rows: _GoalRows,
+    truth: Bools,
+    spread_on: Bools,
     successor: Floats,
 ) -> tuple[Floats, Floats]:
-    """Coefficients of the active spreading and conflictor links when the predecessor
-    family divides by MAX(M, G), eq. (4)/(5): G from the active predecessor links."""
+    """Coefficients of the spreading and conflictor rows when the predecessor family
+    divides by MAX(M, G), eq. (4)/(5): G from the active predecessor links, seeded by
+    the targets of the goal links made (goals not yet true)."""
     rule = options.rule
     weights = link_weights(params)
     pred, con = pool.predecessor, pool.conflictor
     assert rule.goal_count is not None
+    seeds = [receivers for _name, p, receivers in goal_rows.seeds if not truth[p]]
+    pred_on = spread_on[: len(pred.source)]
     g = _goal_counts(
         len(pool.names), pred.source[pred_on], pred.target[pred_on], seeds, rule.goal_count
     )
-    split = len(pred.source)
-    pred_rows = spread_rows[spread_rows < split]
-    succ_rows = spread_rows[spread_rows >= split] - split
-    p_tgt = pred.target[pred_rows]
     p_coef = _factor(
         rule.predecessor,
         weights[LinkType.PREDECESSOR],
-        np.maximum(pool.add_count[p_tgt], g[p_tgt]),
+        np.maximum(pool.add_count[pred.target], g[pred.target]),
     )
-    c_tgt = con.target[con_rows]
     c_coef = _factor(
         rule.predecessor,
         weights[LinkType.CONFLICTOR],
-        np.maximum(pool.delete_count[c_tgt], g[c_tgt]),
+        np.maximum(pool.delete_count[con.target], g[con.target]),
     )
     if rule.by_n:
-        p_coef = p_coef / pred.fan[pred_rows]
-        c_coef = c_coef / _conflictor_fan(pool, options)[con_rows]
-    return np.concatenate([p_coef, successor[succ_rows]]), c_coef
+        p_coef = p_coef / pred.fan
+        c_coef = c_coef / _conflictor_fan(pool, options)
+    return np.concatenate([p_coef, successor]), c_coef
 
 
 def _goal_counts(
-    count: int, source: Ints, target: Ints, seeds: Mapping[str, Ints], mode: GoalCount
+    count: int, source: Ints, target: Ints, seeds: Sequence[Ints], mode: GoalCount
 ) -> Ints:
     """G per behaviour over the active predecessor links x → y (y helps x).
 
     full: every goal that reaches y along predecessor links from a goal link's target
     (`annotation.goals_by_behaviour`); acyclic: goals carried only between strongly
     connected components, never around a loop (`annotation.acyclic_goal_counts`).
+    `seeds`: per goal whose goal links are made, their targets.
     """
     goals = [0] * count
-    for bit, receivers in enumerate(seeds.values()):
+    for bit, receivers in enumerate(seeds):
         for j in receivers.tolist():
             goals[j] |= 1 << bit
     edges: dict[int, list[int]] = {}
@@ -621,34 +776,35 @@ class _Contributions(Mapping[str, Mapping[tuple[LinkType, str], float]]):
     def __init__(self, plan: ArrayPlan, pool: LinkPool, previous: Floats, taken: Floats) -> None:
         self._plan, self._pool = plan, pool
         self._previous, self._taken = previous, taken
-        self._position = pool.position
 
     def __getitem__(self, target: str) -> Mapping[tuple[LinkType, str], float]:
-        node = self._position.get(target)
+        pool = self._pool
+        node = pool.position.get(target)
         if node is None:
             raise KeyError(target)
-        plan, pool, names = self._plan, self._pool, self._plan.names
+        plan, names = self._plan, self._plan.names
         out: dict[tuple[LinkType, str], float] = {}
 
         def add(key: tuple[LinkType, str], amount: float) -> None:
             out[key] = out.get(key, 0.0) + amount
 
-        rows, amounts = plan.environment
-        mine = pool.pre_owner[rows] == node
-        for row, amount in zip(rows[mine].tolist(), amounts[mine].tolist(), strict=True):
-            add((LinkType.ENVIRONMENT, pool.pre_label[row]), amount)
-        for link_type, goal, j, amount in plan.inputs:
-            if j == node:
-                add((link_type, goal), amount)
-        source, tgt, coefficient, successor = plan.spread
-        mine = tgt == node
-        for s, c, is_successor in zip(
-            source[mine].tolist(),
-            coefficient[mine].tolist(),
-            successor[mine].tolist(),
+        start = int(pool.pre_start[node])
+        for i, (_key, label) in enumerate(pool.behaviours[node].pre_items):
+            if plan.environment_on[start + i]:
+                add((LinkType.ENVIRONMENT, label), float(plan.environment[start + i]))
+        goals = plan.goals
+        for row in np.flatnonzero(plan.goal_on & (goals.receiver == node)).tolist():
+            link_type = LinkType.PROTECTED_GOAL if goals.protected[row] else LinkType.GOAL
+            add((link_type, goals.names[goals.goal[row]]), float(goals.amount[row]))
+        family = pool.spread_family
+        rows = np.flatnonzero(plan.spread_on & (family.target == node))
+        for s, c, row in zip(
+            family.source[rows].tolist(),
+            plan.spread_coefficient[rows].tolist(),
+            rows.tolist(),
             strict=True,
         ):
-            link_type = LinkType.SUCCESSOR if is_successor else LinkType.PREDECESSOR
+            link_type = LinkType.SUCCESSOR if row >= family.split else LinkType.PREDECESSOR
             add((link_type, names[s]), c * float(self._previous[s]))
         mine = plan.pair_active & (pool.pair_target == node)
         for s, amount in zip(
@@ -661,9 +817,9 @@ class _Contributions(Mapping[str, Mapping[tuple[LinkType, str], float]]):
 
     def _receivers(self) -> list[int]:
         plan, pool = self._plan, self._pool
-        nodes = {j for _t, _g, j, _a in plan.inputs}
-        nodes.update(pool.pre_owner[plan.environment[0]].tolist())
-        nodes.update(plan.spread[1].tolist())
+        nodes = set(plan.goals.receiver[plan.goal_on].tolist())
+        nodes.update(pool.pre_owner[plan.environment_on].tolist())
+        nodes.update(pool.spread_family.target[plan.spread_on].tolist())
         nodes.update(pool.pair_target[plan.pair_active].tolist())
         return sorted(nodes)
 
@@ -772,12 +928,12 @@ def spread_arrays(
     names = plan.names
     previous = activation_array(active.pool, activation)
     new = previous + plan.external
-    source, target, coefficient, _successor = plan.spread
-    if len(source):
-        new += np.bincount(target, weights=coefficient * previous[source], minlength=len(names))
+    family = active.pool.spread_family
+    if len(family.source):
+        new += _sums(family.target, plan.spread_weight * previous[family.source], len(names))
     taken = _taken(active.pool, plan, previous, options)
     if len(taken):
-        new -= np.bincount(active.pool.pair_target, weights=taken, minlength=len(names))
+        new -= _sums(active.pool.pair_target, taken, len(names))
     if options.negative is Negative.CLAMP:
         new = np.maximum(new, 0.0)
     if options.normalise and len(new):
@@ -802,16 +958,11 @@ def _taken(pool: LinkPool, plan: ArrayPlan, previous: Floats, options: MaesOptio
     a_target = previous[pool.pair_target]
     silenced = plan.pair_mutual & (a_source <= a_target)
     if options.conflict_limit is ConflictLimit.LINK:
-        con, rows = pool.conflictor, plan.conflict_rows
+        con = pool.conflictor
         per_link = np.maximum(
-            0.0,
-            np.minimum(
-                plan.link_coefficient * previous[con.source[rows]], previous[con.target[rows]]
-            ),
+            0.0, np.minimum(plan.link_coefficient * previous[con.source], previous[con.target])
         )
-        amount = np.bincount(
-            pool.conflict_pair[rows], weights=per_link, minlength=len(a_source)
-        ).astype(np.float64)
+        amount = _sums(pool.conflict_pair, per_link * plan.conflict_on, len(a_source))
     else:
         amount = np.maximum(0.0, np.minimum(plan.pair_coefficient * a_source, a_target))
     amount[silenced] = 0.0
