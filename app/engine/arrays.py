@@ -209,9 +209,18 @@ class LinkPool:
             )
         span = max(size, 1)
         keys = conflictor.source * span + conflictor.target
-        unique, conflict_pair = np.unique(keys, return_inverse=True)
+        # the distinct pairs (source, target), sorted, and each row's pair: np.unique's
+        # result, by two radix passes (target, then source) instead of a comparison sort
+        order = _stable_order(conflictor.target, span)
+        order = order[_stable_order(conflictor.source[order], span)]
+        ranked = keys[order]
+        first = np.ones(len(ranked), np.bool_)
+        first[1:] = ranked[1:] != ranked[:-1]
+        unique = ranked[first]
+        conflict_pair = np.empty(len(ranked), np.int64)
+        conflict_pair[order] = np.cumsum(first) - 1
         reverse_keys = (unique % span) * span + unique // span
-        by_reverse = np.argsort(reverse_keys)  # sorted needles search faster
+        by_reverse = _stable_order(unique % span, span)  # sorted needles search faster
         where = np.empty_like(by_reverse)
         where[by_reverse] = np.searchsorted(unique, reverse_keys[by_reverse])
         where = np.minimum(where, max(len(unique) - 1, 0))
@@ -236,7 +245,7 @@ class LinkPool:
             predecessor=predecessor,
             successor=successor,
             conflictor=conflictor,
-            conflict_pair=conflict_pair.reshape(-1),
+            conflict_pair=conflict_pair,
             pair_source=unique // span,
             pair_target=unique % span,
             pair_reverse=np.where(found, where, -1),
@@ -250,6 +259,20 @@ class LinkPool:
         """Per behaviour, its first precondition row (a behaviour's rows are contiguous)."""
         start: Ints = np.cumsum(self.pre_rows) - self.pre_rows
         return start
+
+    @cached_property
+    def zero_energies(self) -> dict[str, float]:
+        """Every behaviour's name with activation 0, in order (`ArrayActivation.as_dict`)."""
+        return dict.fromkeys(self.names, 0.0)
+
+    @cached_property
+    def row_segments(self) -> tuple[Ints, Ints | None]:
+        """The first precondition row of each behaviour that has one, and those
+        behaviours (None: every behaviour, the usual case)."""
+        some = np.flatnonzero(self.pre_rows)
+        if len(some) == len(self.names) and len(some):
+            return self.pre_start, None
+        return self.pre_start[some], some
 
     @cached_property
     def spread_family(self) -> _SpreadFamily:
@@ -317,9 +340,16 @@ class LinkPool:
         if self.alternatives:
             met = np.bincount(self.pre_entry[pre_true], minlength=len(self.entry_owner)) > 0
             unmet = np.bincount(self.entry_owner[~met], minlength=count)
-        else:
-            unmet = np.bincount(self.pre_owner[~pre_true], minlength=count)
-        return ActiveState(self, state, truth, unmet == 0, pre_true, met, degree)
+            executable = unmet == 0
+        else:  # every row true: an AND over each behaviour's contiguous rows
+            starts, some = self.row_segments
+            if some is None:
+                executable = np.logical_and.reduceat(pre_true, starts)
+            else:
+                executable = np.ones(count, np.bool_)
+                if len(starts):
+                    executable[some] = np.logical_and.reduceat(pre_true, starts)
+        return ActiveState(self, state, truth, executable, pre_true, met, degree)
 
 
 @dataclass(frozen=True)
@@ -349,8 +379,18 @@ class _Groups:
         return self.members[self.start[prop] : self.start[prop + 1]]
 
 
+def _stable_order(values: Ints, bound: int) -> Ints:
+    """`np.argsort(values, kind="stable")` for 0 ≤ values < bound: on 16-bit keys when
+    they fit, which numpy sorts by radix (an order of magnitude faster)."""
+    if bound <= 1 << 16:
+        order: Ints = np.argsort(values.astype(np.uint16), kind="stable")
+    else:
+        order = np.argsort(values, kind="stable")
+    return order
+
+
 def _groups(owner: Ints, prop: Ints, props: int) -> _Groups:
-    order = np.argsort(prop, kind="stable")
+    order = _stable_order(prop, props)
     start = np.zeros(props + 1, np.int64)
     np.cumsum(np.bincount(prop, minlength=props), out=start[1:])
     return _Groups(start, owner[order], order)
@@ -866,7 +906,12 @@ class ArrayActivation(Mapping[str, float]):
     __hash__ = None  # type: ignore[assignment]
 
     def as_dict(self) -> dict[str, float]:
-        return dict(zip(self.pool.names, self.array.tolist(), strict=True))
+        """name → activation, in the pool's order (a copy of `LinkPool.zero_energies`
+        updated in place: no resizing of a growing dict)."""
+        pool = self.pool
+        energies = pool.zero_energies.copy()
+        energies.update(zip(pool.names, self.array.tolist(), strict=True))
+        return energies
 
     def with_value(self, name: str, value: float) -> ArrayActivation:
         """A copy with one behaviour's activation replaced."""
