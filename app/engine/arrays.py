@@ -100,12 +100,15 @@ def _mirror(pairs: Pairs, right_count: int, left_per_prop: Ints) -> Pairs:
     )
 
 
-def _rows(behaviours: Sequence[Behaviour], attribute: str) -> tuple[list[str], Ints]:
-    """The keys of one list of every behaviour, flattened in order, and per behaviour
-    its number of them."""
-    lists = list(map(attrgetter(attribute), behaviours))
+def _rows(lists: Sequence[tuple[tuple[str, str], ...]]) -> tuple[list[str], Ints]:
+    """The keys of one list of every behaviour ((key, label) items), flattened in
+    order, and per behaviour its number of them."""
     keys = list(map(itemgetter(0), chain.from_iterable(lists)))
     return keys, np.fromiter(map(len, lists), np.int64, len(lists))
+
+
+_READ = attrgetter("name", "alternatives", "pre_items", "add_items", "delete_items")
+"""What a pool reads of each behaviour, in one pass over them."""
 
 
 @dataclass(frozen=True)
@@ -164,9 +167,11 @@ class LinkPool:
     def of(cls, behaviours: Sequence[Behaviour]) -> LinkPool:
         behaviours = tuple(behaviours)
         size = len(behaviours)
-        pre_keys, pre_rows = _rows(behaviours, "pre_items")
-        add_keys, add_count = _rows(behaviours, "add_items")
-        del_keys, delete_count = _rows(behaviours, "delete_items")
+        read = tuple(zip(*map(_READ, behaviours), strict=True)) or ((),) * 5
+        names, alternative, pre_lists, add_lists, delete_lists = read
+        pre_keys, pre_rows = _rows(pre_lists)
+        add_keys, add_count = _rows(add_lists)
+        del_keys, delete_count = _rows(delete_lists)
         props: dict[str, int] = {}
         rows = len(pre_keys) + len(add_keys) + len(del_keys)
         numbers = np.fromiter(
@@ -178,7 +183,7 @@ class LinkPool:
         po, pp = np.repeat(everyone, pre_rows), numbers[:pa]
         ao, ap = np.repeat(everyone, add_count), numbers[pa:ad]
         do, dp = np.repeat(everyone, delete_count), numbers[ad:]
-        alternatives = any(map(attrgetter("alternatives"), behaviours))
+        alternatives = any(alternative)
         if alternatives:
             entry_counts = np.fromiter(
                 map(len, map(attrgetter("pre_entries"), behaviours)), np.int64, size
@@ -225,7 +230,6 @@ class LinkPool:
         where[by_reverse] = np.searchsorted(unique, reverse_keys[by_reverse])
         where = np.minimum(where, max(len(unique) - 1, 0))
         found = unique[where] == reverse_keys if len(unique) else np.zeros(0, np.bool_)
-        names = tuple(map(attrgetter("name"), behaviours))
         return cls(
             behaviours=behaviours,
             names=names,
