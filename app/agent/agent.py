@@ -483,22 +483,24 @@ class Agent:
 
         behaviours = self.manager.network_behaviours()
         goals = self.manager.network_goals(state, self.motivation_scale)
+        forced = self.control.forced_behaviour  # a person's force wins over both
         suspended = self.progress.suspended_at(now)
-        if suspended:
-            behaviours = [b for b in behaviours if b.name not in suspended]
+        suspended.pop(forced or "", None)
+        behaviours = [b for b in behaviours if b.name not in suspended]
+        self.unvetoed = behaviours
         self.avoided = (
             self._traps(behaviours, goals, state) if self.avoid_traps and choice is None else []
         )
-        self.unvetoed = behaviours
+        self.avoided = [v for v in self.avoided if v.behaviour != forced]
+        if self.avoided:
+            out = {v.behaviour for v in self.avoided}
+            behaviours = [b for b in behaviours if b.name not in out]
         self.avoided += [
             Veto(
                 b, (), f"its action failed {ACTION_RETRIES} times in a row; left out until tick {t}"
             )
             for b, t in suspended.items()
         ]
-        if self.avoided:
-            out = {v.behaviour for v in self.avoided} - {self.control.forced_behaviour}
-            behaviours = [b for b in behaviours if b.name not in out]
         signature = self.manager.signature()
         network_changed = signature != self.signature
         self.signature = signature
@@ -516,7 +518,7 @@ class Agent:
         network.activation = {k: v for k, v in self.activation.items() if k in names}
         network.rng = self.rng
         refused = ""
-        forced, forbidden = self.control.forced_behaviour, sorted(self.control.forbidden)
+        forbidden = sorted(self.control.forbidden)
         if choice is None:
             committed = self._committed(behaviours, state)
             seen = self._graded(state) if self.graded else state
