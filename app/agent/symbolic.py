@@ -118,10 +118,17 @@ class SymbolicModel:
         `Unexplored`, a pseudo-step **learn p** for every proposition p that a known
         behaviour needs, no known behaviour adds and the senses do not decide: a tag not
         read yet may teach how to make it true (`settle` takes out those the robot has
-        seen true: one a tag stated, that a known step deletes and none restores)."""
+        seen true: one a tag stated, that a known step deletes and none restores). With
+        `imagine`, a thing the robot has never sensed but a known behaviour needs in the
+        hand (`Have Stamp`, or a `use` of `Stamp`) is an imagined object: it may be found
+        while unexplored and takes the one hand like any other (learning `Have Stamp`
+        outright would hide that holding the parcel first leaves no hand for it)."""
         self.robot = robot
         self.walk = walk
+        behaviours = list(behaviours)
         names = list(dict.fromkeys(objects.values()))
+        imaginary = _imaginary(behaviours, objects) if imagine is not None else []
+        names += imaginary
         self.ids = {normalise(i): normalise(n) for i, n in objects.items()}
         self.display = {normalise(n): n for n in names}
         self.sensed = frozenset(normalise(p) for p in sensed_vocabulary(names))
@@ -145,7 +152,7 @@ class SymbolicModel:
         self.findable = [n for n in self.wanted if n not in seen]
         self.learnable: list[str] = []
         if imagine is not None:
-            untagged = {normalise(n) for n in imagine}
+            untagged = {normalise(n) for n in [*imagine, *imaginary]}
             needed = {k for st in self.steps for k in st.pre.union(*st.options)}
             made = {k for st in self.steps for k in self._adds(st)}
             self.learnable = sorted(needed - made - self.sensed)
@@ -488,6 +495,23 @@ class SymbolicModel:
     def step(self, name: str) -> Step | None:
         """The step of the known behaviour `name` (None: not modelled)."""
         return next((s for s in self.steps if s.name == name), None)
+
+
+def _imaginary(behaviours: Sequence[Behaviour], objects: Mapping[str, str]) -> list[str]:
+    """Things the behaviours need in the hand (`Have X`) or use by name that are no sensed
+    object: imagined objects of `SymbolicModel(imagine=...)`, normalised names."""
+    known = {normalise(n) for n in objects.values()} | {normalise(i) for i in objects}
+    out: dict[str, None] = {}
+    for b in behaviours:
+        for key in b.pre_keys:
+            if key.startswith("have ") and key[5:] not in known:
+                out[key[5:]] = None
+        data = b.action or {}
+        raw = data.get("target")
+        if data.get("type") == "use" and isinstance(raw, str) and raw:
+            if normalise(raw) not in known:
+                out[normalise(raw)] = None
+    return list(out)
 
 
 def _entry_cost(

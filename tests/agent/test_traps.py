@@ -247,8 +247,9 @@ def test_a_seen_object_whose_tag_was_not_read_is_still_imagined() -> None:
 
 
 def test_use_of_an_object_the_senses_do_not_know_does_not_spend_the_hand() -> None:
-    """Load Toner names a toner no sense knows: it is a plain step, so holding the invoice
-    it can neither run by using the invoice up nor make filing look like a dead end."""
+    """Load Toner names a toner no sense knows: without imagining it is a plain step (it
+    must not use the invoice up); imagined, the toner is an object to find and pick up,
+    which filing the invoice first leaves the hand free for: no veto either way."""
     printer = [
         go("Printer"),
         Behaviour(
@@ -269,9 +270,44 @@ def test_use_of_an_object_the_senses_do_not_know_does_not_spend_the_hand() -> No
         ),
     ]
     names = {"printer": "Printer", "cabinet": "Cabinet", "invoice": "Invoice"}
-    model = SymbolicModel(printer, names, imagine=[])
-    assert model.step("Load Toner").kind == "wait"  # type: ignore[union-attr]
+    plain = SymbolicModel(printer, names)
+    assert plain.step("Load Toner").kind == "wait"  # type: ignore[union-attr]
+    model = SymbolicModel(printer, names, imagine=[])  # the toner: an imagined object
+    assert model.step("Load Toner").kind == "use"  # type: ignore[union-attr]
+    assert normalise("Have Toner") not in model.learnable
     state = keys("Printer Found", "Cabinet Found", "Have Invoice", "Hand Full", "Unexplored")
     goals = [("Print Report", "Report Printed", 1.0), ("File Invoice", "Invoice Filed", 1.0)]
     serves = {"File": frozenset({"File Invoice"})}
     assert vetoed(model, state, ["File"], goals=goals, serves=serves) == {}
+
+
+def test_a_thing_needed_in_the_hand_that_no_sense_knows_takes_the_hand() -> None:
+    """The parcel must be stamped before it is picked up (one hand): the stamp is no known
+    object, so it is imagined, and picking up the parcel first is a dead end."""
+    desk = [
+        go("Desk"),
+        go("Parcel"),
+        pick("Parcel"),
+        Behaviour(
+            "Stamp Parcel",
+            ("Have Stamp", "Near Desk"),
+            ("Parcel Stamped",),
+            (),
+            {"type": "use", "target": "Stamp"},
+        ),
+        Behaviour(
+            "Post Parcel",
+            ("Parcel Stamped", "Have Parcel", "Near Desk"),
+            ("Parcel Sent",),
+            (),
+            {"type": "use", "target": "Parcel"},
+        ),
+    ]
+    model = SymbolicModel(desk, {"desk": "Desk", "parcel": "Parcel"}, imagine=[])
+    assert "stamp" in model.findable
+    state = keys("Desk Found", "Parcel Found", "Near Parcel", "Hand Empty", "Unexplored")
+    goals = [("Send Parcel", "Parcel Sent", 1.0)]
+    serves = {"Pick up Parcel": frozenset({"Send Parcel"})}
+    assert vetoed(model, state, ["Pick up Parcel"], goals=goals, serves=serves) == {
+        "Pick up Parcel": ("Send Parcel",)
+    }
