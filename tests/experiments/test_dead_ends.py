@@ -13,7 +13,7 @@ from app.experiments.sweep import sweep
 from app.scenarios.loader import load_scenario
 
 WORLDS = Path(__file__).resolve().parents[1] / "worlds"
-TRAPS = ["tea-milk-last", "tea-everything-on-the-cup", "gate-sheep", "soup-salt"]
+TRAPS = ["tea-milk-last", "tea-everything-on-the-cup", "gate-sheep", "soup-salt", "errands"]
 
 
 def world(name: str, *overrides: str) -> Any:
@@ -94,3 +94,15 @@ def test_jammed_lock_when_key_fails_three_times_then_suspended_and_crowbar_used(
 def test_jammed_lock_sweep_when_suspension_then_at_least_95_percent() -> None:
     result = sweep(world("chest-jammed"), range(20), progress=None, optimum=False)
     assert result["success_rate"] >= 0.95
+
+
+def test_errands_when_the_parcel_cannot_be_stamped_then_it_is_left_and_coffee_made() -> None:
+    result = run_grid(world("errands"), ticks=None, seed=2)
+    summary = result["summary"]
+    assert summary["objective_completed"]
+    assert "Send Parcel" not in summary["completed_goals"]
+    vetoes = {a["behaviour"] for t in result["ticks"] for a in t["avoided"] if a["goals"]}
+    assert "Pick up Parcel" in vetoes
+    ticks = result["ticks"]
+    coffee = next(i for i, t in enumerate(ticks) if t["selected"] == "Brew")
+    assert not any("Have Parcel" in t["state"] for t in ticks[:coffee])  # the hand kept free
