@@ -111,6 +111,12 @@ async def persisted_ticks(ticks: int, folder: Path, index: int) -> tuple[float, 
 
 
 def tick_costs(ticks: int, repeats: int, folder: Path) -> dict[str, Any]:
+    from app.web.serve import freeze_heap
+
+    # warmed up (imports, first compilations) and set up as `dbn serve` sets itself up
+    bare_ticks(10)
+    asyncio.run(persisted_ticks(10, folder, -1))
+    freeze_heap()
     bare: list[tuple[float, float]] = []
     persisted: list[tuple[float, float]] = []
     for index in range(repeats):

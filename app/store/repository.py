@@ -345,10 +345,21 @@ def tick_values(
     }
 
 
+_TABLES = TickRow.metadata.tables
+_INSERT_TICKS = insert(_TABLES[TickRow.__tablename__])
+_INSERT_STRUCTURE = insert(_TABLES[StructureRow.__tablename__]).returning(
+    _TABLES[StructureRow.__tablename__].c.id
+)
+_INSERT_TAGS = insert(_TABLES[TagRead.__tablename__])
+"""Core statements on the tables (no ORM bookkeeping), for what every tick writes."""
+
+
 def add_ticks(session: Session, rows: Sequence[dict[str, Any]]) -> None:
-    """Append several ticks (`tick_values` each) in one executemany."""
+    """Append several ticks (`tick_values` each) in one executemany, on the session's
+    connection: a Core insert of plain rows, without the ORM's bulk-insert bookkeeping
+    (it runs for every tick)."""
     if rows:
-        session.execute(insert(TickRow), list(rows))
+        session.connection().execute(_INSERT_TICKS, list(rows))
 
 
 def get_tick(session: Session, *, run_id: int, tick: int) -> TickRow | None:
@@ -370,10 +381,8 @@ def tick_range(session: Session, *, run_id: int) -> tuple[int | None, int | None
 
 def add_structure(session: Session, *, run_id: int, tick: int, kind: str, data: Any) -> int:
     """Store a structure (network, goals, map) first in force at `tick`; returns its id."""
-    made = session.scalar(
-        insert(StructureRow)
-        .values(run_id=run_id, tick=tick, kind=kind, data=data)
-        .returning(StructureRow.id)
+    made = session.connection().scalar(
+        _INSERT_STRUCTURE, {"run_id": run_id, "tick": tick, "kind": kind, "data": data}
     )
     assert made is not None
     return int(made)
@@ -448,17 +457,19 @@ def iter_ticks(session: Session, *, run_id: int, batch: int = 1_000) -> Iterator
 
 def add_tags(session: Session, *, run_id: int, tick: int, tags: Iterable[TagRecord]) -> None:
     """Record the tags read at `tick`, accepted or rejected with their reason."""
-    for tag in tags:
-        session.add(
-            TagRead(
-                run_id=run_id,
-                tick=tick,
-                object=tag.object,
-                raw=tag.raw,
-                accepted=tag.accepted,
-                reason=tag.reason,
-            )
-        )
+    rows = [
+        {
+            "run_id": run_id,
+            "tick": tick,
+            "object": tag.object,
+            "raw": tag.raw,
+            "accepted": tag.accepted,
+            "reason": tag.reason,
+        }
+        for tag in tags
+    ]
+    if rows:
+        session.connection().execute(_INSERT_TAGS, rows)
 
 
 def list_tags(session: Session, *, run_id: int) -> list[TagRead]:

@@ -30,7 +30,25 @@ logger = logging.getLogger(__name__)
 
 
 def jsonable(value: Any) -> Any:
-    """`value` as plain JSON data: dataclasses, pydantic models, enums, tuples, sets."""
+    """`value` as plain JSON data: dataclasses, pydantic models, enums, tuples, sets;
+    non-finite floats become None.
+
+    The plain types are told by their exact type first (a tick's result is thousands of
+    them, every tick); anything else, subclasses included, goes through `_jsonable_other`.
+    """
+    kind = type(value)
+    if kind is str or kind is int or kind is bool or value is None:
+        return value
+    if kind is float:
+        return value if math.isfinite(value) else None
+    if kind is dict:
+        return {k if type(k) is str else str(k): jsonable(v) for k, v in value.items()}
+    if kind is list or kind is tuple:
+        return [jsonable(v) for v in value]
+    return _jsonable_other(value)
+
+
+def _jsonable_other(value: Any) -> Any:
     if isinstance(value, BaseModel):
         return value.model_dump(mode="json")
     if dataclasses.is_dataclass(value) and not isinstance(value, type):

@@ -286,6 +286,10 @@ class Runner:
                         logger.exception("runner loop iteration failed")
                     due = max(due + 1.0 / self.tick_rate, clock() - 0.5 / self.tick_rate)
                 delay = max(0.0, due - clock())
+                if delay == 0.0 and not self._stop.is_set():
+                    await asyncio.sleep(0)  # the next tick is due: let others run, go on
+                    continue
+            self.recorder.flush_soon()  # idle until the next tick: write the ticks now
             self._wake.clear()
             if self._stop.is_set():
                 break
@@ -325,23 +329,36 @@ class Runner:
                 self.record_error(f"{type(error).__name__}: {error}")
                 self.snapshot_due = True  # a failed tick may have changed the agent
                 return None
-            finished = asyncio.ensure_future(self._finish(self.recorder.tick(record), run_id))
+            finished: asyncio.Future[bool] = asyncio.get_running_loop().create_future()
+            self.recorder.tick(record).add_done_callback(
+                lambda pending: self._finish(pending, finished, run_id)
+            )
             self._writing.append(finished)
         if not wait:
             return record.result
+        self.recorder.flush_soon()
         return record.result if await asyncio.shield(finished) else None
 
-    async def _finish(self, pending: asyncio.Future[TickWritten], run_id: int) -> bool:
-        try:
-            written = await pending
-        except Exception as error:
-            logger.exception("writing a tick of run %d failed", run_id)
+    def _finish(
+        self, pending: asyncio.Future[TickWritten], finished: asyncio.Future[bool], run_id: int
+    ) -> None:
+        """Publish a written tick (a callback of its write: the writes resolve in tick
+        order and their callbacks run in that order, so ticks are published in order)."""
+        if pending.cancelled():
+            error: BaseException | None = asyncio.CancelledError("the write was cancelled")
+        else:
+            error = pending.exception()
+        if error is not None:
+            logger.error("writing a tick of run %d failed", run_id, exc_info=error)
             self.record_error(f"writing a tick: {type(error).__name__}: {error}")
             self.snapshot_due = True
-            return False
-        if run_id == self.run_id:  # not a tick of a run a reset replaced meanwhile
-            self._tick_written(written)
-        return True
+            finished.set_result(False)
+            return
+        try:
+            if run_id == self.run_id:  # not a tick of a run a reset replaced meanwhile
+                self._tick_written(pending.result())
+        finally:
+            finished.set_result(True)
 
     async def _room_to_write(self) -> None:
         """Wait until fewer than `MAX_TICKS_WRITING` ticks are being written."""

@@ -16,6 +16,7 @@ finishes, streams end, the store is closed); it prints ``dbn: stopped`` and exit
 from __future__ import annotations
 
 import argparse
+import gc
 import logging
 import signal
 import socket
@@ -128,6 +129,18 @@ class _Terminated:
         self.received = True
 
 
+def freeze_heap() -> None:
+    """Take every object alive now out of the cyclic garbage collector's passes.
+
+    What start-up made (modules, the app, the settings: about 120 000 objects) lives as
+    long as the process; without `gc.freeze` every full collection walks it again, about
+    100 ms on this machine, a stall of two ticks at 20 ticks/s and, averaged over a run,
+    0.1 to 0.3 ms a tick (`benchmarks/bench_service.py`). The garbage of start-up is
+    collected first, so none is kept for ever."""
+    gc.collect()
+    gc.freeze()
+
+
 def cmd_serve(args: argparse.Namespace) -> int:
     """Validate the scenario, bind the socket, print the GUI URL and serve until stopped."""
     import uvicorn
@@ -173,6 +186,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
         timeout_graceful_shutdown=5,
         lifespan="on",
     )
+    freeze_heap()
     terminated = _Terminated()
     previous = signal.signal(signal.SIGTERM, terminated)
     try:
