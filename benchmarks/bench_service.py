@@ -7,11 +7,17 @@ Run from the project root (about a minute, 127.0.0.1 only):
 1. **Persisted vs bare tick** (in this process, ``dbn-cake`` seed 0, ticks 1 to
    ``--ticks``): the bare agent (`Agent.tick` in a loop) against the runner's loop
    running as fast as it can (tick rate 1 000) on a fresh SQLite file: each tick under
-   the lock, its records taken from the agent, written by the
-   recorder (group commit on the event loop), its events published. Wall time and the
-   process's CPU time per tick are both shown (on a shared, loaded machine the CPU time
-   is the steadier measure of what persistence costs). Repeats are interleaved (bare,
-   persisted, bare, …); the medians of the mean tick times and their ratios are printed.
+   the lock, its records taken from the agent (its decision record included), written
+   by the recorder (group commit on the event loop), its events published. Wall time
+   and the process's CPU time per tick (every thread) are both shown (on a shared,
+   loaded machine the CPU time is the steadier measure of what persistence costs).
+   Shown beside them, not instead: the bare tick with the decision record switched on
+   (what the agent itself spends on the record the service stores), and the persisted
+   tick's CPU time with the loop paced at `PACED_RATE` (each tick its own commit, as at
+   20 ticks/s). The process is first warmed up and its start-up heap frozen as ``dbn
+   serve`` does (`app.web.serve.freeze_heap`), for every measurement alike. Repeats
+   are interleaved (bare, bare with record, persisted, paced, bare, …); the medians of
+   the mean tick times and their ratios to the bare tick are printed.
 2. **Tick rate under load**: one ``dbn serve`` subprocess at ``DBN_TICK_RATE=20`` on a
    fresh SQLite file, and in this process (asyncio) the clients of each case:
    ``idle`` (none), ``sse100`` (100 event streams connected before the window),
@@ -54,12 +60,15 @@ URL = re.compile(r"GUI at (http://127\.0\.0\.1:(\d+)/)")
 # --- 1. persisted vs bare tick -----------------------------------------------------------
 
 
-def bare_ticks(ticks: int) -> tuple[float, float]:
-    """Mean wall and CPU seconds per `Agent.tick` over ticks 2..`ticks` of a fresh agent."""
+def bare_ticks(ticks: int, *, record: bool = False) -> tuple[float, float]:
+    """Mean wall and CPU seconds per `Agent.tick` over ticks 2..`ticks` of a fresh agent;
+    with `record`, the agent makes the decision record the service stores
+    (`Agent.record_decisions`)."""
     from app.agent.agent import Agent
     from app.scenarios.loader import load_scenario
 
     agent = Agent.from_scenario(load_scenario(SCENARIO), seed=0)
+    agent.record_decisions = record
     agent.tick()
     started, cpu = time.perf_counter(), time.process_time()
     for _ in range(ticks - 1):
@@ -70,9 +79,12 @@ def bare_ticks(ticks: int) -> tuple[float, float]:
     )
 
 
-async def persisted_ticks(ticks: int, folder: Path, index: int) -> tuple[float, float]:
+async def persisted_ticks(
+    ticks: int, folder: Path, index: int, rate: float | None = None
+) -> tuple[float, float]:
     """Mean wall and CPU seconds per tick of the runner's loop, as fast as it goes (tick
-    rate 1 000), from its first written tick to tick `ticks`, on a fresh SQLite file."""
+    rate 1 000) or at `rate`, from its first written tick to tick `ticks`, on a fresh
+    SQLite file."""
     from app.settings import Settings
     from app.store.db import make_engine, make_sessionmaker
     from app.store.migrate import upgrade
@@ -83,7 +95,9 @@ async def persisted_ticks(ticks: int, folder: Path, index: int) -> tuple[float, 
     engine = make_engine(url)
     try:
         upgrade(engine)
-        settings = Settings(database_url=url, scenario=SCENARIO, seed=0, tick_rate=MAX_TICK_RATE)
+        settings = Settings(
+            database_url=url, scenario=SCENARIO, seed=0, tick_rate=rate or MAX_TICK_RATE
+        )
         runner = Runner(
             settings=settings, sessions=make_sessionmaker(engine), broadcaster=Broadcaster()
         )
@@ -110,7 +124,16 @@ async def persisted_ticks(ticks: int, folder: Path, index: int) -> tuple[float, 
     return (wall_n - wall_1) / (ticks - 1), (cpu_n - cpu_1) / (ticks - 1)
 
 
-def tick_costs(ticks: int, repeats: int, folder: Path) -> dict[str, Any]:
+PACED_RATE = 200.0
+"""The tick rate of the paced persisted run: the loop waits between ticks, so each tick
+is written alone, in its own commit, as at the service's 20 ticks/s."""
+
+
+def tick_costs(ticks: int, repeats: int, folder: Path | None = None) -> dict[str, Any]:
+    """Section 1 (module docstring): medians over `repeats` interleaved repeats."""
+    if folder is None:
+        with tempfile.TemporaryDirectory(prefix="dbn-bench-") as tmp:
+            return tick_costs(ticks, repeats, Path(tmp))
     from app.web.serve import freeze_heap
 
     # warmed up (imports, first compilations) and set up as `dbn serve` sets itself up
@@ -118,10 +141,14 @@ def tick_costs(ticks: int, repeats: int, folder: Path) -> dict[str, Any]:
     asyncio.run(persisted_ticks(10, folder, -1))
     freeze_heap()
     bare: list[tuple[float, float]] = []
+    recording: list[tuple[float, float]] = []
     persisted: list[tuple[float, float]] = []
+    paced: list[tuple[float, float]] = []
     for index in range(repeats):
         bare.append(bare_ticks(ticks))
+        recording.append(bare_ticks(ticks, record=True))
         persisted.append(asyncio.run(persisted_ticks(ticks, folder, index)))
+        paced.append(asyncio.run(persisted_ticks(ticks, folder, repeats + index, PACED_RATE)))
 
     def median_ms(values: list[tuple[float, float]], part: int) -> float:
         return statistics.median(v[part] for v in values) * 1e3
@@ -129,8 +156,14 @@ def tick_costs(ticks: int, repeats: int, folder: Path) -> dict[str, Any]:
     out: dict[str, Any] = {"ticks": ticks, "repeats": repeats}
     for part, name in ((0, "wall"), (1, "cpu")):
         out[f"bare_{name}_ms"] = round(median_ms(bare, part), 3)
+        out[f"recording_{name}_ms"] = round(median_ms(recording, part), 3)
         out[f"persisted_{name}_ms"] = round(median_ms(persisted, part), 3)
         out[f"ratio_{name}"] = round(median_ms(persisted, part) / median_ms(bare, part), 3)
+        out[f"ratio_recording_{name}"] = round(
+            median_ms(recording, part) / median_ms(bare, part), 3
+        )
+    out["paced_cpu_ms"] = round(median_ms(paced, 1), 3)
+    out["ratio_paced_cpu"] = round(median_ms(paced, 1) / median_ms(bare, 1), 3)
     return out
 
 
@@ -372,7 +405,13 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"  {name:4}  bare agent tick {costs[f'bare_{name}_ms']:7.2f} ms   persisted tick "
             f"{costs[f'persisted_{name}_ms']:7.2f} ms   ratio {costs[f'ratio_{name}']:.2f}"
+            f"   (bare tick with the decision record {costs[f'recording_{name}_ms']:.2f} ms,"
+            f" ratio {costs[f'ratio_recording_{name}']:.2f})"
         )
+    print(
+        f"  paced at {PACED_RATE:g} ticks/s (one commit per tick): persisted tick CPU "
+        f"{costs['paced_cpu_ms']:.2f} ms, ratio {costs['ratio_paced_cpu']:.2f}"
+    )
     print(f"tick rate (target {TARGET_RATE:g}/s), median of {load['repeats']} x {args.window:g} s:")
     for name, rate in load["rates"].items():
         share = rate / TARGET_RATE * 100

@@ -10,8 +10,10 @@ handing it out.
 
 from __future__ import annotations
 
+import json
 from typing import Any
 
+import orjson
 from sqlalchemy import Engine, create_engine, event
 from sqlalchemy.engine import make_url
 from sqlalchemy.orm import Session, sessionmaker
@@ -20,14 +22,28 @@ from sqlalchemy.pool import StaticPool
 BUSY_TIMEOUT_MS = 5_000
 
 
+def json_text(value: Any) -> str:
+    """A JSON column's text: orjson (several times faster than `json.dumps`, and the
+    service writes several documents every tick), `json.dumps` for what orjson refuses
+    (integers beyond 64 bits, keys that are not strings). JSON has no NaN or infinity:
+    orjson writes null for them (as PostgreSQL needs), where `json.dumps` wrote ``NaN``."""
+    try:
+        return orjson.dumps(value).decode()
+    except TypeError:
+        return json.dumps(value)
+
+
 def make_engine(url: str) -> Engine:
     """An engine for `url`; SQLite connections get WAL, busy_timeout and foreign keys."""
     parsed = make_url(url)
     if parsed.get_backend_name() != "sqlite":
         # a server may restart under a long-running service: test pooled connections first
-        return create_engine(url, pool_pre_ping=True)
+        return create_engine(url, pool_pre_ping=True, json_serializer=json_text)
     memory = parsed.database in (None, "", ":memory:")
-    kwargs: dict[str, Any] = {"connect_args": {"check_same_thread": False}}
+    kwargs: dict[str, Any] = {
+        "connect_args": {"check_same_thread": False},
+        "json_serializer": json_text,
+    }
     if memory:
         kwargs["poolclass"] = StaticPool
     engine = create_engine(url, **kwargs)
