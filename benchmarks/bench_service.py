@@ -14,10 +14,12 @@ Run from the project root (about a minute, 127.0.0.1 only):
    Shown beside them, not instead: the bare tick with the decision record switched on
    (what the agent itself spends on the record the service stores), and the persisted
    tick's CPU time with the loop paced at `PACED_RATE` (each tick its own commit, as at
-   20 ticks/s). The process is first warmed up and its start-up heap frozen as ``dbn
-   serve`` does (`app.web.serve.freeze_heap`), for every measurement alike. Repeats
-   are interleaved (bare, bare with record, persisted, paced, bare, …); the medians of
-   the mean tick times and their ratios to the bare tick are printed.
+   20 ticks/s) against the bare tick paced alike (a tick after a pause runs on cold
+   caches and costs more than one of a tight loop, bare or not). The process is first
+   warmed up and its start-up heap frozen as ``dbn serve`` does
+   (`app.web.serve.freeze_heap`), for every measurement alike. Repeats are interleaved
+   (bare, bare with record, persisted, paced bare, paced persisted, bare, …); the
+   medians of the mean tick times and their ratios to the bare tick are printed.
 2. **Tick rate under load**: one ``dbn serve`` subprocess at ``DBN_TICK_RATE=20`` on a
    fresh SQLite file, and in this process (asyncio) the clients of each case:
    ``idle`` (none), ``sse100`` (100 event streams connected before the window),
@@ -60,10 +62,13 @@ URL = re.compile(r"GUI at (http://127\.0\.0\.1:(\d+)/)")
 # --- 1. persisted vs bare tick -----------------------------------------------------------
 
 
-def bare_ticks(ticks: int, *, record: bool = False) -> tuple[float, float]:
+def bare_ticks(
+    ticks: int, *, record: bool = False, rate: float | None = None
+) -> tuple[float, float]:
     """Mean wall and CPU seconds per `Agent.tick` over ticks 2..`ticks` of a fresh agent;
     with `record`, the agent makes the decision record the service stores
-    (`Agent.record_decisions`)."""
+    (`Agent.record_decisions`); with `rate`, one tick every ``1 / rate`` seconds (the
+    process sleeps in between, which is no CPU time)."""
     from app.agent.agent import Agent
     from app.scenarios.loader import load_scenario
 
@@ -71,8 +76,10 @@ def bare_ticks(ticks: int, *, record: bool = False) -> tuple[float, float]:
     agent.record_decisions = record
     agent.tick()
     started, cpu = time.perf_counter(), time.process_time()
-    for _ in range(ticks - 1):
+    for index in range(ticks - 1):
         agent.tick()
+        if rate is not None:
+            time.sleep(max(0.0, started + (index + 1) / rate - time.perf_counter()))
     return (
         (time.perf_counter() - started) / (ticks - 1),
         (time.process_time() - cpu) / (ticks - 1),
@@ -144,10 +151,12 @@ def tick_costs(ticks: int, repeats: int, folder: Path | None = None) -> dict[str
     recording: list[tuple[float, float]] = []
     persisted: list[tuple[float, float]] = []
     paced: list[tuple[float, float]] = []
+    paced_bare: list[tuple[float, float]] = []
     for index in range(repeats):
         bare.append(bare_ticks(ticks))
         recording.append(bare_ticks(ticks, record=True))
         persisted.append(asyncio.run(persisted_ticks(ticks, folder, index)))
+        paced_bare.append(bare_ticks(ticks, rate=PACED_RATE))
         paced.append(asyncio.run(persisted_ticks(ticks, folder, repeats + index, PACED_RATE)))
 
     def median_ms(values: list[tuple[float, float]], part: int) -> float:
@@ -162,8 +171,9 @@ def tick_costs(ticks: int, repeats: int, folder: Path | None = None) -> dict[str
         out[f"ratio_recording_{name}"] = round(
             median_ms(recording, part) / median_ms(bare, part), 3
         )
+    out["paced_bare_cpu_ms"] = round(median_ms(paced_bare, 1), 3)
     out["paced_cpu_ms"] = round(median_ms(paced, 1), 3)
-    out["ratio_paced_cpu"] = round(median_ms(paced, 1) / median_ms(bare, 1), 3)
+    out["ratio_paced_cpu"] = round(median_ms(paced, 1) / median_ms(paced_bare, 1), 3)
     return out
 
 
@@ -409,8 +419,9 @@ def main(argv: list[str] | None = None) -> int:
             f" ratio {costs[f'ratio_recording_{name}']:.2f})"
         )
     print(
-        f"  paced at {PACED_RATE:g} ticks/s (one commit per tick): persisted tick CPU "
-        f"{costs['paced_cpu_ms']:.2f} ms, ratio {costs['ratio_paced_cpu']:.2f}"
+        f"  cpu paced at {PACED_RATE:g} ticks/s (one commit per tick): bare agent tick "
+        f"{costs['paced_bare_cpu_ms']:.2f} ms   persisted tick {costs['paced_cpu_ms']:.2f} ms"
+        f"   ratio {costs['ratio_paced_cpu']:.2f}"
     )
     print(f"tick rate (target {TARGET_RATE:g}/s), median of {load['repeats']} x {args.window:g} s:")
     for name, rate in load["rates"].items():
