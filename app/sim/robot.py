@@ -19,6 +19,8 @@ from typing import Any
 
 from app.sim.grid import Cell, GridMap, Legend, bfs_path, manhattan
 
+_DIGITS = bytes.maketrans(bytes(range(10)), b"0123456789")
+
 
 class RobotMemory:
     """What the robot knows of the world: the memory map and the objects it has seen."""
@@ -182,18 +184,25 @@ class RobotMemory:
         Objects show their marker (`markers`: object id → one character, default 3) and
         the robot shows as 9.
         """
-        grid = [[str(v) for v in row] for row in self.terrain]
+        rows = self.to_data()["terrain"]
+        drawn: dict[int, dict[int, str]] = {}
         for obj, (x, y) in self.objects.items():
-            grid[y][x] = markers.get(obj, str(int(Legend.OBJECT)))
+            drawn.setdefault(y, {})[x] = markers.get(obj, str(int(Legend.OBJECT)))
         if robot is not None:
-            grid[robot[1]][robot[0]] = str(int(Legend.ROBOT))
-        return ["".join(row) for row in grid]
+            drawn.setdefault(robot[1], {})[robot[0]] = str(int(Legend.ROBOT))
+        for y, cells in drawn.items():  # only the rows with an object or the robot
+            row = list(rows[y])
+            for x, char in cells.items():
+                row[x] = char
+            rows[y] = "".join(row)
+        return rows
 
     # --- snapshots ---------------------------------------------------------------------
 
     def to_data(self) -> dict[str, Any]:
         return {
-            "terrain": ["".join(str(v) for v in row) for row in self.terrain],
+            # every cell holds a legend value, 0 to 9: one digit each
+            "terrain": [row.translate(_DIGITS).decode("ascii") for row in self.terrain],
             "objects": {k: list(v) for k, v in self.objects.items()},
         }
 
