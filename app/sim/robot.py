@@ -184,7 +184,7 @@ class RobotMemory:
         Objects show their marker (`markers`: object id → one character, default 3) and
         the robot shows as 9.
         """
-        rows = self.to_data()["terrain"]
+        rows = self._terrain_rows()
         drawn: dict[int, dict[int, str]] = {}
         for obj, (x, y) in self.objects.items():
             drawn.setdefault(y, {})[x] = markers.get(obj, str(int(Legend.OBJECT)))
@@ -197,12 +197,15 @@ class RobotMemory:
             rows[y] = "".join(row)
         return rows
 
+    def _terrain_rows(self) -> list[str]:
+        """Every cell holds a legend value, 0 to 9: one digit each."""
+        return [row.translate(_DIGITS).decode("ascii") for row in self.terrain]
+
     # --- snapshots ---------------------------------------------------------------------
 
     def to_data(self) -> dict[str, Any]:
         return {
-            # every cell holds a legend value, 0 to 9: one digit each
-            "terrain": [row.translate(_DIGITS).decode("ascii") for row in self.terrain],
+            "terrain": self._terrain_rows(),
             "objects": {k: list(v) for k, v in self.objects.items()},
         }
 
