@@ -126,14 +126,15 @@ MAX_GROUP = 256
 
 GROUP_TICKS = 8
 """Ticks that may wait for one another to share a commit (when the loop runs ahead)."""
-GROUP_DELAY = 0.025
-"""Longest a tick waits for others before its group is written (seconds). The runner
-asks for the group to be written as soon as its loop has nothing to do until the next
-tick (`flush_soon`), so only a loop running flat out makes a tick wait, for at most
-`GROUP_TICKS` ticks or this long; anything else queued (a command, a snapshot, opening a
-run) is written at the next loop iteration and takes the waiting ticks with it. A tick
-is published only after its commit, so a kill -9 loses no published tick: unwritten
-ones are made again, identically, by the replay after the restart (module docstring)."""
+GROUP_DELAY = 0.005
+"""Longest a tick waits for others before its group is written (seconds); anything
+else queued (a command, a snapshot, opening a run) is written at the next loop iteration
+and takes the waiting ticks with it. At 20 ticks/s with clients PATCHing, the commands
+that arrive within those 5 ms share the tick's commit: writing each tick at once instead
+served fewer PATCHes at a higher p50 (the ``patch30`` case of
+`benchmarks/bench_service.py`, repeated against this timing). A tick is published only
+after its commit, so a kill -9 loses no published tick: unwritten ones are made again,
+identically, by the replay after the restart (module docstring)."""
 
 
 @dataclasses.dataclass(eq=False)
@@ -241,8 +242,8 @@ class Recorder:
         return self.write(lambda session: self.record_snapshot(session, run_id, tick, snapshot))
 
     def flush_soon(self) -> None:
-        """Write what is queued at the next loop iteration (the ticks need not wait for
-        others: the runner has nothing to do until its next tick)."""
+        """Write what is queued at the next loop iteration (a tick someone waits for, e.g.
+        a `step`, need not wait for others)."""
         if not self._pending or not isinstance(self._flush_handle, asyncio.TimerHandle):
             return  # nothing waits, or the flush is already due at the next iteration
         self._flush_handle.cancel()

@@ -57,13 +57,6 @@ are computed (their records are then committed together); events are published o
 for written ticks."""
 
 
-IDLE_WRITE = 0.005
-"""The loop has the ticks waiting for a group commit written as soon as it is idle for at
-least this long (seconds) before its next tick (at 20 ticks/s: after every tick); a loop
-that ticks faster lets them wait for `app.web.recorder.GROUP_TICKS` ticks or
-`app.web.recorder.GROUP_DELAY`, whichever comes first."""
-
-
 class TickResultLike(Protocol):
     """What `Agent.tick()` returns."""
 
@@ -293,11 +286,6 @@ class Runner:
                         logger.exception("runner loop iteration failed")
                     due = max(due + 1.0 / self.tick_rate, clock() - 0.5 / self.tick_rate)
                 delay = max(0.0, due - clock())
-                if delay == 0.0 and not self._stop.is_set():
-                    await asyncio.sleep(0)  # the next tick is due: let others run, go on
-                    continue
-            if delay is None or delay >= IDLE_WRITE:
-                self.recorder.flush_soon()  # idle until the next tick: write the ticks now
             self._wake.clear()
             if self._stop.is_set():
                 break
