@@ -127,7 +127,9 @@ MAX_GROUP = 256
 GROUP_TICKS = 8
 """Ticks that may wait for one another to share a commit (when the loop runs ahead)."""
 GROUP_DELAY = 0.005
-"""Longest a tick waits for others before its group is written (seconds); anything
+"""Longest a group waits for one more tick before it is written (seconds: the wait starts
+again with each tick that joins, up to `GROUP_TICKS`, so a loop running flat out commits
+groups of eight, each tick then waiting some 10 to 20 ms at most); anything
 else queued (a command, a snapshot, opening a run) is written at the next loop iteration
 and takes the waiting ticks with it. At 20 ticks/s with clients PATCHing, the commands
 that arrive within those 5 ms share the tick's commit: writing each tick at once instead
@@ -211,6 +213,9 @@ class Recorder:
         self._pending.append(_Job(loop, future, **job))
         if tick and self._ticks_waiting < GROUP_TICKS - 1:
             self._ticks_waiting += 1
+            if isinstance(self._flush_handle, asyncio.TimerHandle):
+                self._flush_handle.cancel()  # the wait starts again from the newest tick
+                self._flush_handle = None
             if self._flush_handle is None:  # a few more ticks may join this group
                 self._flush_handle = loop.call_later(GROUP_DELAY, self._flush)
             return future
