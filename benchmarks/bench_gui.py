@@ -30,6 +30,7 @@ import statistics
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -74,6 +75,11 @@ PROBE = """() => {
 }"""
 
 
+def _drain(stream: Any) -> None:
+    for _ in stream:
+        pass
+
+
 @contextlib.contextmanager
 def serve(folder: Path, tick_rate: float) -> Iterator[str]:
     """`dbn serve` in a subprocess on a free port; yields its URL, stops it at the end."""
@@ -96,6 +102,9 @@ def serve(folder: Path, tick_rate: float) -> Iterator[str]:
                 url = line.split()[3].rstrip("/")
         if url is None:
             raise RuntimeError(f"`dbn serve` printed no URL; see {folder / 'server.log'}")
+        # The access log goes to stdout: read it on, or the server blocks once the pipe
+        # is full (a few hundred requests).
+        threading.Thread(target=_drain, args=(process.stdout,), daemon=True).start()
         yield url
     finally:
         if process.poll() is None:

@@ -208,6 +208,35 @@ export function onNextFrame(fn) {
   };
 }
 
+/** Call `fn` with the latest arguments at the next multiple of `ms` on the page's clock
+ * (performance.now()), in an animation frame; calls meanwhile only replace the arguments.
+ * Parts of a page paced with the same `ms` (or multiples of it) change in the same frame,
+ * so a live page repaints once per `ms` however many of them change. A repaint costs
+ * more than the change itself: Chromium copies every canvas of the page again (the
+ * graph's three, the charts'), measured with CDP tracing while live (issue 9, item 7).
+ * Nothing runs while the tab is hidden (no animation frame); the latest call runs when
+ * it is shown again. */
+export function paced(fn, ms) {
+  let scheduled = false;
+  let latest = null;
+  return (...args) => {
+    latest = args;
+    if (scheduled) return;
+    scheduled = true;
+    window.setTimeout(() => {
+      window.requestAnimationFrame(() => {
+        scheduled = false;
+        const call = latest;
+        latest = null;
+        fn(...call);
+      });
+    }, ms - (performance.now() % ms));
+  };
+}
+
+/** The interval on which live pages change their text and graphs (see `paced`). */
+export const PAINT_MS = 500;
+
 /** Format an energy for display. */
 export function formatEnergy(value) {
   if (typeof value !== "number" || !Number.isFinite(value)) return "–";
