@@ -19,7 +19,7 @@
 // Names reach the canvases as data and the legend and lists as textContent, never as
 // HTML. The canvases' text alternative is the summary table below them.
 
-import { api, clear, element, formatEnergy, on, start } from "./live.js";
+import { api, clear, element, formatEnergy, on, start, started } from "./live.js";
 import { follow, go, viewing } from "./timeline.js";
 
 /* global uPlot */
@@ -488,11 +488,8 @@ async function loadHistory() {
   loading = true;
   buffered = [];
   try {
-    // The run's id tells a reset from the stream's snapshot; the charts do not wait for
-    // it (at start-up the page's other modules ask the server a dozen questions at once).
-    api("/api/runner").then((runner) => {
-      if (runId === null && runner && runner.run_id !== undefined) runId = runner.run_id;
-    }, () => {});
+    // The run's id comes with the stream's snapshot (which tells a reset); the window is
+    // the one request the charts wait for.
     const window_ = await historyWindow();
     const count = window_.ticks.length;
     ticks = [...window_.ticks];
@@ -587,7 +584,11 @@ function redrawViewed() {
 }
 follow({ show: redrawViewed, live: redrawViewed });
 
-// The stream opens once the window is drawn: its first event, the snapshot, is the
-// service's largest answer, and the window is what the page waits for. Ticks stored
-// meanwhile are read as a gap (fillGap).
-loadHistory().finally(start);
+// The stream opens, and the shared modules ask their first questions (live.js,
+// `atStartup`; templates/charts.html defers them), once the window is in: the stream's
+// first event, the snapshot, is the service's largest answer, and the window is what the
+// page waits for. Ticks stored meanwhile are read as a gap (fillGap).
+loadHistory().finally(() => {
+  started();
+  start();
+});

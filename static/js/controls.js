@@ -3,7 +3,7 @@
 // Also on every page: the banner of goals waiting for approval, and, while the server
 // cannot be reached, every control disabled and the runner state shown as unknown.
 
-import { PAINT_MS, api, clear, element, on, paced } from "./live.js";
+import { PAINT_MS, api, atStartup, clear, element, on, paced } from "./live.js";
 
 const tickNumber = document.getElementById("tick-number");
 const runnerState = document.getElementById("runner-state");
@@ -154,7 +154,7 @@ on("goal", (data) => {
   goalStatus.set(g.id, { name: g.name, status: g.status });
   showBanner();
 });
-api("/api/goals").then(keepGoals, () => {});
+atStartup(() => api("/api/goals").then(keepGoals, () => {}));
 
 // --- disconnected: controls off, state unknown --------------------------------------
 
@@ -184,4 +184,4 @@ window.addEventListener("dbn:live", (event) => {
   if (!offline && event.detail.state === "open") api("/api/runner").then(showRunner, () => {});
 });
 
-api("/api/runner").then(showRunner, report);
+atStartup(() => api("/api/runner").then(showRunner, report));

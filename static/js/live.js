@@ -87,6 +87,32 @@ function open() {
   }
 }
 
+// A page whose first view waits for one large answer (the Charts page's history window)
+// says so with <body data-startup="deferred">: the shared modules' first questions to the
+// server (runner, goals, names, control) wait until the page calls `started()`, so that
+// answer does not share the busy server with a dozen others (issue 9, item 7). On every
+// other page `atStartup` runs its function at once.
+let startupQueue = document.body.dataset.startup === "deferred" ? [] : null;
+
+/** Run `fn` now, or once the page has drawn its first data (see above). */
+export function atStartup(fn) {
+  if (startupQueue) startupQueue.push(fn);
+  else fn();
+}
+
+/** The page's first data is drawn: run what waited for it. */
+export function started() {
+  const waiting = startupQueue || [];
+  startupQueue = null;
+  for (const fn of waiting) {
+    try {
+      fn();
+    } catch (err) {
+      console.error("dbn: start-up", err);
+    }
+  }
+}
+
 /** Open the stream once the page's modules have registered their handlers. */
 export function start() {
   if (source === null && retryTimer === null) open();
