@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from playwright.sync_api import Error as PlaywrightError
 from playwright.sync_api import Page, expect
 
 pytestmark = pytest.mark.browser
@@ -119,6 +120,14 @@ def test_network_when_the_kitchen_is_learned_then_layered_layout_stays_put_acros
     page.screenshot(path=screenshot_dir / "network-layered.png", full_page=True)
 
 
+@pytest.mark.xfail(
+    strict=False,
+    raises=PlaywrightError,
+    reason="headless Chromium's renderer sometimes crashes ('Target crashed') on the "
+    "enlarged label textures when zoomed out: 2 of 4 clean-clone runs before; in issue 9's "
+    "third pass it passed alone 3 of 3 times and crashed once in the whole browser run; "
+    "the cause is open",
+)
 def test_network_when_zoomed_out_then_labels_keep_a_readable_size(
     live_server: Any, open_page: Any, scenarios: Any
 ) -> None:
