@@ -41,7 +41,7 @@ const LINK_STYLE = {
 };
 const MIN_LABEL_PX = 12;
 const MIN_ZOOM = 0.5; // labels are scaled up as the view zooms out, down to this zoom (below, the enlarged label textures crash headless Chromium)
-const LIVE_MS = 2 * PAINT_MS; // while live, the graph is redrawn at most once per this
+const LIVE_MS = PAINT_MS; // while live, the graph is redrawn at most once per this
 const TAGS_MS = 3000;
 const STATE_MS = 1000;
 const STORE_KEY = "dbn.network.positions";
@@ -91,6 +91,7 @@ let behaviours = new Map(); // name → behaviour from /api/behaviours
 let truths = new Set(); // true propositions (lower case) of the latest tick
 let matches = new Map(); // node id → its ontology matches ("Have Cup ≡ Have Mug"), GET /api/network
 let pendingEnergies = null;
+let networkVersion = 0; // counts the networks pushed by the service (structure, snapshot)
 let pastExecutable = null; // while a past tick is shown: its executable behaviours (timeline.js)
 const rows = new Map(); // node id → {tr, energy, state} of the node table
 
@@ -793,6 +794,8 @@ function keepBehaviours(list) {
 cy.on("tap", 'node[kind = "behaviour"]', (event) => showDetails(event.target.data("name")));
 
 on("snapshot", (data) => {
+  networkVersion += 1;
+  pendingNetwork = null;
   keepBehaviours(data.behaviours);
   if (data.tick) keepTruths(data.tick.state);
   refreshState();
@@ -807,6 +810,8 @@ on("snapshot", (data) => {
 });
 // A new structure: the behaviours' lists first (they place the nodes), then the drawing.
 on("network", async (data) => {
+  networkVersion += 1;
+  pendingNetwork = null; // fetched before this structure: older
   await refreshBehaviours();
   if (viewing() === null) showNetwork(data);
   refreshTags();
@@ -843,12 +848,14 @@ function drawLive() {
 }
 const drawLiveSoon = paced(drawLive, LIVE_MS);
 
-/** The active links again (GET /api/network), drawn in the next live frame. */
+/** The active links again (GET /api/network), drawn in the next live frame; dropped when
+ * a newer network (a structure change, a snapshot) was drawn meanwhile. */
 async function fetchLinks() {
   if (viewing() !== null || document.hidden) return;
+  const asked = networkVersion;
   try {
     const network = await api("/api/network");
-    if (viewing() !== null) return;
+    if (viewing() !== null || asked !== networkVersion) return;
     pendingNetwork = network;
     drawLiveSoon();
   } catch (err) {
