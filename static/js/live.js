@@ -261,7 +261,7 @@ export function paced(fn, ms) {
 }
 
 /** The interval on which live pages change their text and graphs (see `paced`). */
-export const PAINT_MS = 1000;
+export const PAINT_MS = 500;
 
 /** Format an energy for display. */
 export function formatEnergy(value) {

@@ -41,7 +41,7 @@ const LINK_STYLE = {
 };
 const MIN_LABEL_PX = 12;
 const MIN_ZOOM = 0.5; // labels are scaled up as the view zooms out, down to this zoom (below, the enlarged label textures crash headless Chromium)
-const LIVE_MS = PAINT_MS; // while live, the graph is redrawn at most once per this
+const LIVE_MS = 2 * PAINT_MS; // while live, the graph is redrawn at most once per this
 const TAGS_MS = 3000;
 const STATE_MS = 1000;
 const STORE_KEY = "dbn.network.positions";
