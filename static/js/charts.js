@@ -19,7 +19,7 @@
 // Names reach the canvases as data and the legend and lists as textContent, never as
 // HTML. The canvases' text alternative is the summary table below them.
 
-import { api, clear, element, formatEnergy, on, start, started } from "./live.js";
+import { api, clear, element, formatEnergy, on, start } from "./live.js";
 import { follow, go, viewing } from "./timeline.js";
 
 /* global uPlot */
@@ -468,15 +468,12 @@ function goalText(data) {
   return describeChange({ goal: goal.name ?? `goal ${goal.id}`, change: data.change, motivation: goal.motivation });
 }
 
-/** The last MAX_TICKS ticks as columns (GET /api/history/window). The page's head
- * preloads this URL (templates/charts.html), so the request is on its way while the
- * scripts load; a fetch of the same URL with no header of its own takes that response.
- * When it fails, the path is asked again through `api` (its errors are the ones shown). */
-async function historyWindow() {
-  const path = `/api/history/window?last=${MAX_TICKS}`;
+/** The JSON of a response charts_prefetch.js asked for, or `path` asked again through
+ * `api` when that failed (its errors are the ones to show). */
+async function prefetched(response, path) {
   try {
-    const response = await fetch(path, { credentials: "same-origin" });
-    if (response.ok) return await response.json();
+    const answer = await response;
+    if (answer.ok) return await answer.json();
   } catch {
     // asked again below
   }
@@ -488,9 +485,13 @@ async function loadHistory() {
   loading = true;
   buffered = [];
   try {
-    // The run's id comes with the stream's snapshot (which tells a reset); the window is
-    // the one request the charts wait for.
-    const window_ = await historyWindow();
+    const early = window.dbnChartsPrefetch;
+    window.dbnChartsPrefetch = null; // once: a restart reads the store again
+    const windowPath = `/api/history/window?last=${MAX_TICKS}`;
+    const [runner, window_] = early && early.last === MAX_TICKS
+      ? await Promise.all([prefetched(early.runner, "/api/runner"), prefetched(early.window, windowPath)])
+      : await Promise.all([api("/api/runner"), api(windowPath)]);
+    if (runner && runner.run_id !== undefined) runId = runner.run_id;
     const count = window_.ticks.length;
     ticks = [...window_.ticks];
     lastTick = count ? ticks[count - 1] : null;
@@ -568,11 +569,8 @@ on("snapshot", (data) => {
   const otherRun = runner.run_id !== undefined && runId !== null && runner.run_id !== runId;
   const backwards = lastTick !== null && Number.isFinite(tick) && tick < lastTick;
   if (!loading && (otherRun || backwards)) {
-    if (runner.run_id !== undefined) runId = runner.run_id;
     restart();
     loadHistory();
-  } else if (runId === null && runner.run_id !== undefined) {
-    runId = runner.run_id;
   }
 });
 
@@ -584,11 +582,5 @@ function redrawViewed() {
 }
 follow({ show: redrawViewed, live: redrawViewed });
 
-// The stream opens, and the shared modules ask their first questions (live.js,
-// `atStartup`; templates/charts.html defers them), once the window is in: the stream's
-// first event, the snapshot, is the service's largest answer, and the window is what the
-// page waits for. Ticks stored meanwhile are read as a gap (fillGap).
-loadHistory().finally(() => {
-  started();
-  start();
-});
+loadHistory();
+start();
