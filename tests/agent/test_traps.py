@@ -5,30 +5,11 @@ from __future__ import annotations
 from app.agent.symbolic import DEFAULT_NODE_BUDGET, IMAGINED, LEARN, SymbolicModel
 from app.agent.traps import TrapGuard
 from app.engine.model import Behaviour, normalise
+from tests.agent.test_symbolic import go, pick
 
 
 def keys(*props: str) -> frozenset[str]:
     return frozenset(normalise(p) for p in props)
-
-
-def go(name: str) -> Behaviour:
-    return Behaviour(
-        f"Go to {name}",
-        (f"{name} Found",),
-        (f"Near {name}",),
-        (),
-        {"type": "go_to", "target": name},
-    )
-
-
-def pick(name: str) -> Behaviour:
-    return Behaviour(
-        f"Pick up {name}",
-        (f"{name} Found", f"Near {name}", "Hand Empty"),
-        (f"Have {name}", "Hand Full"),
-        (f"Near {name}", "Hand Empty"),
-        {"type": "pick_up", "target": name},
-    )
 
 
 def put(name: str) -> Behaviour:
