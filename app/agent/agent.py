@@ -419,7 +419,8 @@ class Agent:
         self.avoid_traps = bool(options.get("avoid_traps", True))
         self.guard = TrapGuard()
         self.avoided: list[Veto] = []
-        self._guard_model: tuple[object, SymbolicModel] | None = None
+        self._guard_model: tuple[object, SymbolicModel, frozenset[str]] | None = None
+        """The guard's model and the goals it cannot protect, for one state of knowledge."""
         self.unvetoed: list[Behaviour] = []
         """The network's behaviours this tick before the guard's vetoes took any out."""
         self.longest = longest_path_estimate(self.sim.grid, self.sim.config.robot)
@@ -656,27 +657,27 @@ class Agent:
         if not candidates or not goals:
             return []
         serves = self.manager.serves()
-        kinds = {
-            name: str((r.behaviour.action or {}).get("type", "wait"))
-            for name, r in self.manager.behaviours.items()
-        }
-        unmodelled = frozenset(
-            goal
-            for name, served in serves.items()
-            if kinds.get(name, "wait") not in MODELLED_KINDS
-            for goal in served
-        )
         signature = (
             self.manager.signature(),
             frozenset(self.seen_objects),
             frozenset(self.tags.tags),
             frozenset(b.name for b in behaviours),
+            frozenset(self.manager.behaviours),  # all known: what `serves` is built from
         )
         if self._guard_model is None or self._guard_model[0] != signature:
             untagged = [n for i, n in self.object_names.items() if i not in self.tags.tags]
-            self._guard_model = (signature, self.model(behaviours, imagine=untagged))
+            unmodelled = frozenset(
+                goal
+                for name, served in serves.items()
+                if str((self.manager.behaviours[name].behaviour.action or {}).get("type", "wait"))
+                not in MODELLED_KINDS
+                for goal in served
+            )
+            model = self.model(behaviours, imagine=untagged)
+            self._guard_model = (signature, model, unmodelled)
+        _signature, model, unmodelled = self._guard_model
         return self.guard.vetoes(
-            self._guard_model[1],
+            model,
             state.keys,
             candidates,
             [(g.name, g.condition, g.motivation) for g in goals],
