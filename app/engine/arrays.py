@@ -35,8 +35,9 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import breadth_first_order, connected_components
 
-from app.engine.annotation import strongly_connected_components
 from app.engine.coefficients import check_gamma, link_weights
 from app.engine.model import Behaviour, Goal, WorldState
 from app.engine.options import ConflictLimit, ConflictorFan, MaesOptions, Negative
@@ -270,15 +271,6 @@ class LinkPool:
         return dict.fromkeys(self.names, 0.0)
 
     @cached_property
-    def row_segments(self) -> tuple[Ints, Ints | None]:
-        """The first precondition row of each behaviour that has one, and those
-        behaviours (None: every behaviour, the usual case)."""
-        some = np.flatnonzero(self.pre_rows)
-        if len(some) == len(self.names) and len(some):
-            return self.pre_start, None
-        return self.pre_start[some], some
-
-    @cached_property
     def spread_family(self) -> _SpreadFamily:
         """The predecessor rows then the successor rows, the links that spread energy."""
         pred, succ = self.predecessor, self.successor
@@ -290,10 +282,25 @@ class LinkPool:
         )
 
     @cached_property
+    def incoming(self) -> _Incoming:
+        """The spreading rows and the conflictor pairs grouped by receiver (what one
+        behaviour's contributions read)."""
+        family = self.spread_family
+        count = len(self.names)
+        return _Incoming(*_by_owner(family.target, count), *_by_owner(self.pair_target, count))
+
+    @cached_property
     def conflict_entry(self) -> Ints:
         """Per conflictor row, the entry of its source's precondition (OR-2)."""
         entry: Ints = self.pre_entry[self.conflictor.left_row]
         return entry
+
+    @cached_property
+    def pair_reverse_or_none(self) -> Ints:
+        """`pair_reverse` with -1 (none) turned into the number of pairs (an index one
+        past the last pair, where a mask of pairs keeps a False)."""
+        reverse: Ints = np.where(self.pair_reverse >= 0, self.pair_reverse, len(self.pair_reverse))
+        return reverse.astype(np.intp)
 
     @cached_property
     def pair_reverse_row(self) -> tuple[Ints, Bools]:
@@ -322,16 +329,27 @@ class LinkPool:
                 _SHARED.popitem(last=False)
         return pool
 
+    @cached_property
+    def probe(self) -> Ints:
+        """The proposition of every precondition row, then of every conflictor row, then
+        of every predecessor row: one gather of the truth vector gives all three masks."""
+        probe: Ints = np.concatenate(
+            [self.pre_prop, self.conflictor.prop, self.predecessor.prop]
+        ).astype(np.intp)
+        return probe
+
     def activate(self, state: WorldState) -> ActiveState:
         """The pool under `state`: true propositions and executable behaviours.
 
         One dictionary look-up per true proposition (keys are interned,
-        `model.normalise`); a proposition no behaviour names goes to the spare last slot.
+        `model.normalise`; read in the state's insertion order); a proposition no
+        behaviour names goes to the spare last slot.
         """
-        keys = state.keys
+        size = len(state.keys)
         truth = np.zeros(self.proposition_slots, dtype=np.bool_)
-        truth[np.fromiter(map(self.props.get, keys, repeat(-1)), np.int64, len(keys))] = True
-        pre_true = truth[self.pre_prop]
+        truth[np.fromiter(map(self.props.get, state, repeat(-1)), np.intp, size)] = True
+        probed = truth.take(self.probe)
+        pre_true = probed[: len(self.pre_prop)]
         degree: Floats | None = None
         if state.degrees:
             degree = truth.astype(np.float64)
@@ -345,15 +363,10 @@ class LinkPool:
             met = np.bincount(self.pre_entry[pre_true], minlength=len(self.entry_owner)) > 0
             unmet = np.bincount(self.entry_owner[~met], minlength=count)
             executable = unmet == 0
-        else:  # every row true: an AND over each behaviour's contiguous rows
-            starts, some = self.row_segments
-            if some is None:
-                executable = np.logical_and.reduceat(pre_true, starts)
-            else:
-                executable = np.ones(count, np.bool_)
-                if len(starts):
-                    executable[some] = np.logical_and.reduceat(pre_true, starts)
-        return ActiveState(self, state, truth, executable, pre_true, met, degree)
+        else:  # every row true: the true rows of a behaviour are all its rows
+            true_rows = np.bincount(self.pre_owner, weights=pre_true, minlength=count)
+            executable = true_rows == self.pre_rows
+        return ActiveState(self, state, truth, executable, pre_true, met, degree, probed)
 
 
 @dataclass(frozen=True)
@@ -368,6 +381,24 @@ class _SpreadFamily:
     entry: Ints
     """Per predecessor row, the entry of its source's precondition (the entry of the
     successor row split + i is that of row i)."""
+
+
+@dataclass(frozen=True)
+class _Incoming:
+    """Rows by receiver: receiver i's spreading rows are ``spread[spread_start[i] :
+    spread_start[i + 1]]`` (in row order), likewise its conflictor pairs."""
+
+    spread: Ints
+    spread_start: list[int]
+    pairs: Ints
+    pair_start: list[int]
+
+
+def _by_owner(owner: Ints, count: int) -> tuple[Ints, list[int]]:
+    """The rows sorted by owner (stable) and where each owner's rows start."""
+    start = np.zeros(count + 1, np.int64)
+    np.cumsum(np.bincount(owner, minlength=count), out=start[1:])
+    return _stable_order(owner, count), start.tolist()
 
 
 @dataclass(frozen=True)
@@ -428,6 +459,8 @@ class ActiveState:
     row's entry is met exactly when its proposition is true)."""
     degree: Floats | None = None
     """Per proposition: 1 true, d partly true, 0 false (None without graded observations)."""
+    probed: Bools | None = None
+    """`truth` at `LinkPool.probe`: the precondition, conflictor and predecessor rows."""
 
     def executable_names(self) -> frozenset[str]:
         chosen = np.flatnonzero(self.executable).tolist()
@@ -651,6 +684,8 @@ def plan_arrays(view: NetworkView, params: Parameters, options: MaesOptions) -> 
 def _make_plan(
     active: ActiveState, goals: Mapping[str, Goal], params: Parameters, options: MaesOptions
 ) -> ArrayPlan:
+    if active.entry_met is None and active.degree is None and active.probed is not None:
+        return _plain_plan(active, active.probed, goals, params, options)
     pool, truth = active.pool, active.truth
     static = _static(pool, params, options)
     by_n = options.rule.by_n
@@ -737,6 +772,72 @@ def _make_plan(
     )
 
 
+def _plain_plan(
+    active: ActiveState,
+    probed: Bools,
+    goals: Mapping[str, Goal],
+    params: Parameters,
+    options: MaesOptions,
+) -> ArrayPlan:
+    """`_make_plan` without OR entries or graded observations, in as few array
+    operations as it takes (a decision's fixed cost): the masks are slices of one
+    gather (`LinkPool.probe`), an unmet entry is a false row, t(e) is 1."""
+    pool, truth = active.pool, active.truth
+    static = _static(pool, params, options)
+    rows, conflicts = len(pool.pre_prop), len(pool.conflictor.prop)
+    env_on = probed[:rows]
+    conflict_on = probed[rows : rows + conflicts]
+    env = static.environment * env_on
+    if static.environment_weight is not None:
+        env *= static.environment_weight
+    goal_rows = _goal_rows(pool, goals, params, options)
+    goal_on = goal_rows.on(truth)
+    external = _sums(
+        goal_rows.targets, np.concatenate((env, goal_rows.amount * goal_on)), len(pool.names)
+    )
+    split = pool.spread_family.split
+    spread_on = np.empty(2 * split, np.bool_)
+    pred_on = spread_on[:split]
+    np.logical_not(probed[rows + conflicts :], out=pred_on)
+    np.logical_and(pred_on, active.executable.take(pool.predecessor.target), out=spread_on[split:])
+    if params.gamma == 0 and (spread_on.any() or conflict_on.any()):
+        check_gamma(params)
+    if static.spread is not None and static.conflictor is not None:
+        s_coef, c_coef = static.spread, static.conflictor
+    else:
+        s_coef, c_coef = _with_goal_counts(
+            pool,
+            params,
+            options,
+            goal_rows=goal_rows,
+            truth=truth,
+            spread_on=spread_on,
+            successor=static.successor,
+        )
+    pairs = len(pool.pair_source)
+    pair_coefficient = _sums(pool.conflict_pair, c_coef * conflict_on, pairs)
+    pair_active = np.zeros(pairs + 1, np.bool_)  # the last: "no reverse pair"
+    np.greater(_sums(pool.conflict_pair, conflict_on, pairs), 0.0, out=pair_active[:pairs])
+    mutual = pair_active.take(pool.pair_reverse_or_none)
+    mutual &= pair_active[:pairs]
+    return ArrayPlan(
+        names=pool.names,
+        external=external,
+        environment=env,
+        environment_on=env_on,
+        goals=goal_rows,
+        goal_on=goal_on,
+        spread_on=spread_on,
+        spread_coefficient=s_coef,
+        spread_weight=s_coef * spread_on,
+        conflict_on=conflict_on,
+        link_coefficient=c_coef,
+        pair_coefficient=pair_coefficient,
+        pair_active=pair_active[:pairs],
+        pair_mutual=mutual,
+    )
+
+
 def _with_goal_counts(
     pool: LinkPool,
     params: Parameters,
@@ -782,36 +883,46 @@ def _goal_counts(
 
     full: every goal that reaches y along predecessor links from a goal link's target
     (`annotation.goals_by_behaviour`); acyclic: goals carried only between strongly
-    connected components, never around a loop (`annotation.acyclic_goal_counts`).
-    `seeds`: per goal whose goal links are made, their targets.
+    connected components, never around a loop (`annotation.acyclic_goal_counts`: the
+    links inside a component are dropped, which leaves a DAG, and a goal reaches what
+    its targets reach in it). `seeds`: per goal whose goal links are made, their targets.
+
+    With scipy's graph routines on one graph that also has a node per goal, linked to
+    the goal's targets: its components in one call (a goal's node is a component of its
+    own, so its links are kept), then a breadth-first search from each goal's node.
     """
-    goals = [0] * count
-    for bit, receivers in enumerate(seeds):
-        for j in receivers.tolist():
-            goals[j] |= 1 << bit
-    edges: dict[int, list[int]] = {}
-    for s, t in zip(source.tolist(), target.tolist(), strict=True):
-        edges.setdefault(s, []).append(t)
-    if mode is GoalCount.FULL:
-        reached = list(goals)
-        for bit in range(len(seeds)):
-            mask = 1 << bit
-            frontier = [n for n in range(count) if goals[n] & mask]
-            while frontier:
-                node = frontier.pop()
-                for nxt in edges.get(node, ()):
-                    if not reached[nxt] & mask:
-                        reached[nxt] |= mask
-                        frontier.append(nxt)
-        goals = reached
-    else:
-        nodes = set(edges) | set(target.tolist()) | {n for n in range(count) if goals[n]}
-        component = strongly_connected_components(nodes, edges)
-        for node in sorted(nodes, key=lambda n: -component[n]):
-            for nxt in edges.get(node, ()):
-                if component[nxt] != component[node]:
-                    goals[nxt] |= goals[node]
-    return np.array([g.bit_count() for g in goals], dtype=np.int64)
+    goals = len(seeds)
+    if not goals:
+        return np.zeros(count, np.int64)
+    size = count + goals
+    source = np.concatenate([source, np.repeat(np.arange(count, size), [len(r) for r in seeds])])
+    target = np.concatenate([target, *seeds])
+    graph = _adjacency(source, target, size)
+    if mode is not GoalCount.FULL and len(source) > goals:
+        _, label = connected_components(graph, directed=True, connection="strong")
+        across = label[source] != label[target]
+        graph = _adjacency(source[across], target[across], size)
+    reached = [
+        breadth_first_order(graph, start, return_predecessors=False)[1:]
+        for start in range(count, size)
+    ]
+    g: Ints = np.bincount(np.concatenate(reached), minlength=size)[:count].astype(np.int64)
+    return g
+
+
+def _adjacency(source: Ints, target: Ints, size: int) -> Any:
+    """The directed graph source → target on `size` nodes, as a scipy CSR matrix made
+    from its arrays directly: rows by two stable sorts (target, then source), each
+    edge once (scipy's strong components do not terminate on repeated entries)."""
+    order = _stable_order(target, size)
+    order = order[_stable_order(source[order], size)]
+    source, target = source[order], target[order]
+    first = np.ones(len(order), np.bool_)
+    first[1:] = (source[1:] != source[:-1]) | (target[1:] != target[:-1])
+    source, target = source[first], target[first]
+    start = np.zeros(size + 1, np.int64)
+    np.cumsum(np.bincount(source, minlength=size), out=start[1:])
+    return csr_matrix((np.ones(len(target)), target, start), shape=(size, size))
 
 
 class _Contributions(Mapping[str, Mapping[tuple[LinkType, str], float]]):
@@ -840,8 +951,9 @@ class _Contributions(Mapping[str, Mapping[tuple[LinkType, str], float]]):
         for row in np.flatnonzero(plan.goal_on & (goals.receiver == node)).tolist():
             link_type = LinkType.PROTECTED_GOAL if goals.protected[row] else LinkType.GOAL
             add((link_type, goals.names[goals.goal[row]]), float(goals.amount[row]))
-        family = pool.spread_family
-        rows = np.flatnonzero(plan.spread_on & (family.target == node))
+        family, incoming = pool.spread_family, pool.incoming
+        rows = incoming.spread[incoming.spread_start[node] : incoming.spread_start[node + 1]]
+        rows = rows[plan.spread_on[rows]]
         for s, c, row in zip(
             family.source[rows].tolist(),
             plan.spread_coefficient[rows].tolist(),
@@ -850,7 +962,8 @@ class _Contributions(Mapping[str, Mapping[tuple[LinkType, str], float]]):
         ):
             link_type = LinkType.SUCCESSOR if row >= family.split else LinkType.PREDECESSOR
             add((link_type, names[s]), c * float(self._previous[s]))
-        mine = plan.pair_active & (pool.pair_target == node)
+        mine = incoming.pairs[incoming.pair_start[node] : incoming.pair_start[node + 1]]
+        mine = mine[plan.pair_active[mine]]
         for s, amount in zip(
             pool.pair_source[mine].tolist(), self._taken[mine].tolist(), strict=True
         ):
@@ -1014,5 +1127,5 @@ def _taken(pool: LinkPool, plan: ArrayPlan, previous: Floats, options: MaesOptio
         amount = _sums(pool.conflict_pair, per_link * plan.conflict_on, len(a_source))
     else:
         amount = np.maximum(0.0, np.minimum(plan.pair_coefficient * a_source, a_target))
-    amount[silenced] = 0.0
+    amount *= ~silenced
     return amount
