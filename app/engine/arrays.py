@@ -16,7 +16,10 @@ with e the external input per behaviour. OR preconditions (`links`, (OR-1)–(OR
 precondition row belongs to an entry (`LinkPool.pre_entry`); an entry is met when one of
 its rows is true, predecessor and successor rows are active while their entry is not met,
 and environment and conflictor rows are divided by t(e), the entry's rows giving input.
-Graded observations multiply an environment row by its proposition's degree. Link
+Graded observations multiply an environment row by its proposition's degree. Without
+either (the usual case) a plan is `_plain_plan`: every mask is a slice of one gather of
+the truth vector (`LinkPool.probe`). G of MAX(M, G) (eq. (4)/(5), `goal_division`)
+comes from scipy's graph routines (`_goal_counts`). Link
 objects are made only when something reads them (`NetworkView.links`,
 `Decision.links`). The numbers are those of the python reference (`spreading.maes`) up
 to summation order (tests/engine/test_backends.py).
@@ -366,7 +369,7 @@ class LinkPool:
         else:  # every row true: the true rows of a behaviour are all its rows
             true_rows = np.bincount(self.pre_owner, weights=pre_true, minlength=count)
             executable = true_rows == self.pre_rows
-        return ActiveState(self, state, truth, executable, pre_true, met, degree, probed)
+        return ActiveState(self, state, truth, executable, pre_true, probed, met, degree)
 
 
 @dataclass(frozen=True)
@@ -454,13 +457,13 @@ class ActiveState:
     """Per behaviour: every precondition entry holds (§2.2.4.2.3)."""
     pre_true: Bools
     """Per precondition row: its proposition is true."""
+    probed: Bools
+    """`truth` at `LinkPool.probe`: the precondition, conflictor and predecessor rows."""
     entry_met: Bools | None = None
     """Per entry: one of its rows true (None when no behaviour has an OR entry: then a
     row's entry is met exactly when its proposition is true)."""
     degree: Floats | None = None
     """Per proposition: 1 true, d partly true, 0 false (None without graded observations)."""
-    probed: Bools | None = None
-    """`truth` at `LinkPool.probe`: the precondition, conflictor and predecessor rows."""
 
     def executable_names(self) -> frozenset[str]:
         chosen = np.flatnonzero(self.executable).tolist()
@@ -684,8 +687,8 @@ def plan_arrays(view: NetworkView, params: Parameters, options: MaesOptions) -> 
 def _make_plan(
     active: ActiveState, goals: Mapping[str, Goal], params: Parameters, options: MaesOptions
 ) -> ArrayPlan:
-    if active.entry_met is None and active.degree is None and active.probed is not None:
-        return _plain_plan(active, active.probed, goals, params, options)
+    if active.entry_met is None and active.degree is None:
+        return _plain_plan(active, goals, params, options)
     pool, truth = active.pool, active.truth
     static = _static(pool, params, options)
     by_n = options.rule.by_n
@@ -773,16 +776,12 @@ def _make_plan(
 
 
 def _plain_plan(
-    active: ActiveState,
-    probed: Bools,
-    goals: Mapping[str, Goal],
-    params: Parameters,
-    options: MaesOptions,
+    active: ActiveState, goals: Mapping[str, Goal], params: Parameters, options: MaesOptions
 ) -> ArrayPlan:
     """`_make_plan` without OR entries or graded observations, in as few array
     operations as it takes (a decision's fixed cost): the masks are slices of one
     gather (`LinkPool.probe`), an unmet entry is a false row, t(e) is 1."""
-    pool, truth = active.pool, active.truth
+    pool, truth, probed = active.pool, active.truth, active.probed
     static = _static(pool, params, options)
     rows, conflicts = len(pool.pre_prop), len(pool.conflictor.prop)
     env_on = probed[:rows]
