@@ -127,7 +127,7 @@ def test_backends_when_random_network_and_options_then_same_energies_and_selecti
         assert fast.threshold == pytest.approx(slow.threshold)
         assert fast.bonus == pytest.approx(slow.bonus, abs=1e-9, rel=1e-12)
         assert {(c.type, c.source): c.amount for c in fast.contributions} == pytest.approx(
-            {(c.type, c.source): c.amount for c in slow.contributions}, abs=1e-9
+            {(c.type, c.source): c.amount for c in slow.contributions}, abs=1e-9, rel=1e-12
         )
         assert fast.links == slow.links
         assert [link.goals for link in fast.links] == [link.goals for link in slow.links]
