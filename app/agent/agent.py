@@ -75,7 +75,7 @@ import dataclasses
 import json
 import logging
 import random
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -117,7 +117,7 @@ from app.agent.tags import Clock, TagRejection, WirelessTagManager, parse_time, 
 from app.agent.traps import GUARDED_KINDS, MODELLED_KINDS, TrapGuard, Veto
 from app.agent.world_spec import WorldSpec
 from app.engine.links import build_links
-from app.engine.model import Behaviour, Goal, WorldState, normalise
+from app.engine.model import Behaviour, Goal, Link, WorldState, normalise
 from app.engine.network import BehaviourNetwork, Decision
 from app.engine.vocabulary import GoalStatus
 from app.scenarios.build import behaviour_from_spec
@@ -432,6 +432,12 @@ class Agent:
         self.record_decisions = False
         """Make every tick's `TickResult.record` (the service stores them; off for
         experiments, where it would only cost time)."""
+        self.record_steps = False
+        """With `record_decisions`: the record's ``decision`` also has its ``steps``, the
+        iterations one by one (the service stores none; it recomputes them on request)."""
+        self._structure: tuple[Any, dict[str, Any]] | None = None
+        """The last decision's network structure (`decision_view`) and its key: reused
+        while the network and its links stay the same."""
         self.control = Control()
         """Forced and forbidden behaviours and the breakpoints (`app.agent.control`)."""
 
@@ -592,7 +598,7 @@ class Agent:
             subnetworks=descent.levels if descent is not None else (),
             executed=descent.leaf.name if descent is not None and descent.leaf else None,
             succeeded=tuple(path_name(p) for p in succeeded),
-            record=decision_view(network, decision) if decision.record is not None else None,
+            record=self._decision_view(network, decision) if decision.record is not None else None,
         )
         tick = self._controlled(tick, forced, forbidden)
         for hook in self.hooks:
@@ -601,6 +607,24 @@ class Agent:
             except Exception:  # a subscriber's failure must not stop the robot
                 log.exception("tick hook failed")
         return tick
+
+    def _decision_view(self, network: BehaviourNetwork, decision: Decision) -> dict[str, Any]:
+        """`decision_view`, its network structure the same object as the last tick's while
+        it is equal (most ticks: the links change when the state does, not every tick)."""
+        links = tuple(decision.links)
+        key = (
+            tuple((g.name, g.motivation) for g in network.goals),
+            tuple(b.name for b in network.behaviours),
+            tuple((k.type, k.source, k.target, k.proposition, k.goals) for k in links),
+        )
+        last = self._structure
+        structure = last[1] if last is not None and last[0] == key else None
+        view = decision_view(
+            network, decision, steps=self.record_steps, structure=structure, links=links
+        )
+        if structure is None:
+            self._structure = (key, view["network"])
+        return view
 
     def _decide(
         self,
@@ -1446,23 +1470,34 @@ class Agent:
         return agent
 
 
-def decision_view(network: BehaviourNetwork, decision: Decision) -> dict[str, Any]:
-    """A recorded decision as JSON data: the `DecisionRecord` with its iterations, the
-    committed behaviours, and the structure of the network it was made on (nodes without
-    energies, the decision state's links), so energies and links belong to one state."""
+def decision_view(
+    network: BehaviourNetwork,
+    decision: Decision,
+    *,
+    steps: bool = True,
+    structure: dict[str, Any] | None = None,
+    links: Sequence[Link] | None = None,
+) -> dict[str, Any]:
+    """A recorded decision as JSON data: the `DecisionRecord` (with its iterations when
+    `steps`), the committed behaviours, and the structure of the network it was made on
+    (nodes without energies, the decision state's links), so energies and links belong to
+    one state. `structure`: that structure already made (equal to what would be made);
+    `links`: the decision's links, already read."""
     assert decision.record is not None
-    nodes: list[dict[str, Any]] = [
-        {"id": g.name, "kind": "goal", "motivation": g.motivation} for g in network.goals
-    ]
-    nodes += [{"id": b.name, "kind": "behaviour"} for b in network.behaviours]
-    taken = {n["id"] for n in nodes}
-    links = [link.as_dict() for link in decision.links]
-    for link in links:
-        if link["source"] not in taken:
-            taken.add(link["source"])
-            nodes.append({"id": link["source"], "kind": "proposition"})
+    if structure is None:
+        nodes: list[dict[str, Any]] = [
+            {"id": g.name, "kind": "goal", "motivation": g.motivation} for g in network.goals
+        ]
+        nodes += [{"id": b.name, "kind": "behaviour"} for b in network.behaviours]
+        taken = {n["id"] for n in nodes}
+        made = [link.as_dict() for link in (decision.links if links is None else links)]
+        for link in made:
+            if link["source"] not in taken:
+                taken.add(link["source"])
+                nodes.append({"id": link["source"], "kind": "proposition"})
+        structure = {"nodes": nodes, "links": made}
     return {
-        "decision": decision.record.as_dict(steps=True),
+        "decision": decision.record.as_dict(steps=steps),
         "committed": list(decision.committed),
-        "network": {"nodes": nodes, "links": links},
+        "network": structure,
     }

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from datetime import datetime
 from typing import Any
 
-from sqlalchemy import delete, func, insert, select, update
+from sqlalchemy import bindparam, delete, func, insert, select, update
 from sqlalchemy.orm import Session
 
 from app.engine.vocabulary import GoalStatus
@@ -194,32 +194,46 @@ def create_run(
     return run
 
 
+_RUNS = Run.metadata.tables[Run.__tablename__]
+_SNAPSHOTS = Run.metadata.tables[SnapshotRow.__tablename__]
+_JOURNAL = Run.metadata.tables[CommandRow.__tablename__]
+_LOG = Run.metadata.tables[CommandLogRow.__tablename__]
+_SAVE_RUN = (
+    update(_RUNS)
+    .where(_RUNS.c.id == bindparam("run_id"))
+    .values(tick=bindparam("b_tick"), snapshot=bindparam("b_snapshot"), updated=bindparam("b_at"))
+)
+_EMPTY_JOURNAL = delete(_JOURNAL).where(_JOURNAL.c.run_id == bindparam("run_id"))
+_LAST_LOGGED = select(func.max(_LOG.c.id)).where(_LOG.c.run_id == bindparam("run_id"))
+_KEEP_SNAPSHOT = insert(_SNAPSHOTS)
+"""Core statements, built once, for what every `snapshot_every` ticks writes (the ORM's
+statement building and bookkeeping cost several times the SQLite work)."""
+
+
 def save_snapshot(session: Session, *, run_id: int, tick: int, snapshot: dict[str, Any]) -> None:
     """Record the agent's state after `tick`, from which a restart continues, and empty
     the run's command journal (the snapshot includes every command written before it)."""
-    session.execute(
-        update(Run)
-        .where(Run.id == run_id)
-        .values(tick=tick, snapshot=snapshot, updated=utcnow())
-        .execution_options(synchronize_session=False)
+    connection = session.connection()
+    connection.execute(
+        _SAVE_RUN, {"run_id": run_id, "b_tick": tick, "b_snapshot": snapshot, "b_at": utcnow()}
     )
-    session.execute(delete(CommandRow).where(CommandRow.run_id == run_id))
+    connection.execute(_EMPTY_JOURNAL, {"run_id": run_id})
     keep_snapshot(session, run_id=run_id, tick=tick, snapshot=snapshot)
 
 
 def keep_snapshot(session: Session, *, run_id: int, tick: int, snapshot: dict[str, Any]) -> None:
     """Keep a copy of the snapshot of `tick` with the command log it includes."""
-    through = session.scalar(
-        select(func.max(CommandLogRow.id)).where(CommandLogRow.run_id == run_id)
-    )
-    session.execute(
-        insert(SnapshotRow).values(
-            run_id=run_id,
-            tick=tick,
-            commands_through=through or 0,
-            snapshot=snapshot,
-            created=utcnow(),
-        )
+    connection = session.connection()
+    through = connection.scalar(_LAST_LOGGED, {"run_id": run_id})
+    connection.execute(
+        _KEEP_SNAPSHOT,
+        {
+            "run_id": run_id,
+            "tick": tick,
+            "commands_through": through or 0,
+            "snapshot": snapshot,
+            "created": utcnow(),
+        },
     )
 
 
@@ -397,16 +411,22 @@ def structures(session: Session, ids: Iterable[int]) -> dict[int, StructureRow]:
     return {row.id: row for row in rows}
 
 
+_TICKS = Run.metadata.tables[TickRow.__tablename__]
+_NEWEST_TICK = select(func.max(_TICKS.c.tick)).where(_TICKS.c.run_id == bindparam("run_id"))
+_PRUNE_TICKS = delete(_TICKS).where(
+    _TICKS.c.run_id == bindparam("run_id"), _TICKS.c.tick <= bindparam("through")
+)
+
+
 def prune_ticks(session: Session, *, run_id: int, keep: int) -> int:
     """Delete all but the newest `keep` ticks of the run (`keep` 0 keeps all)."""
     if keep <= 0:
         return 0
-    newest = session.scalar(select(func.max(TickRow.tick)).where(TickRow.run_id == run_id))
+    connection = session.connection()
+    newest = connection.scalar(_NEWEST_TICK, {"run_id": run_id})
     if newest is None:
         return 0
-    result = session.execute(
-        delete(TickRow).where(TickRow.run_id == run_id, TickRow.tick <= newest - keep)
-    )
+    result = connection.execute(_PRUNE_TICKS, {"run_id": run_id, "through": newest - keep})
     return int(getattr(result, "rowcount", 0) or 0)
 
 
@@ -568,6 +588,52 @@ def sync_behaviours(
         row.source_tag = behaviour.source_tag
     session.flush()
     return sorted(existing.values(), key=lambda row: row.id)
+
+
+_BEHAVIOURS = Run.metadata.tables[BehaviourRow.__tablename__]
+
+
+def write_behaviours(
+    session: Session, *, run_id: int, behaviours: Sequence[BehaviourRecord]
+) -> None:
+    """Insert these behaviours of the run, or refresh them where the run has them already
+    (Core statements; the run's other behaviours stay as they are). What `sync_behaviours`
+    does for the behaviours named, without loading the others."""
+    if not behaviours:
+        return
+    connection = session.connection()
+    table = _BEHAVIOURS
+    known = set(
+        connection.scalars(
+            select(table.c.name).where(
+                table.c.run_id == run_id, table.c.name.in_([b.name for b in behaviours])
+            )
+        )
+    )
+
+    def values(behaviour: BehaviourRecord) -> dict[str, Any]:
+        return {
+            "preconditions": list(behaviour.preconditions),
+            "add": list(behaviour.add),
+            "delete": list(behaviour.delete),
+            "action": behaviour.action,
+            "source_tag": behaviour.source_tag,
+        }
+
+    new = [
+        {"run_id": run_id, "name": b.name, "created": utcnow(), **values(b)}
+        for b in behaviours
+        if b.name not in known
+    ]
+    if new:
+        connection.execute(insert(table), new)
+    for behaviour in behaviours:
+        if behaviour.name in known:
+            connection.execute(
+                update(table)
+                .where(table.c.run_id == run_id, table.c.name == behaviour.name)
+                .values(**values(behaviour))
+            )
 
 
 def list_behaviours(session: Session, *, run_id: int) -> list[BehaviourRow]:

@@ -32,14 +32,23 @@ from collections import deque
 from dataclasses import dataclass, field
 from typing import Any
 
+import orjson
 from sse_starlette import ServerSentEvent
 
 logger = logging.getLogger(__name__)
 
 
 def encode_event(name: str, event_id: int, data: dict[str, Any]) -> bytes:
-    """One SSE frame (``id``, ``event``, JSON ``data``) as the bytes sent on the wire."""
-    text = json.dumps(data, ensure_ascii=False, separators=(",", ":"), allow_nan=False)
+    """One SSE frame (``id``, ``event``, JSON ``data``) as the bytes sent on the wire.
+
+    Compact UTF-8 JSON by orjson (ten times faster than `json.dumps` on a tick event,
+    which is encoded every tick; non-finite floats, which `jsonable` already turned into
+    None, would be null), `json.dumps` for what orjson refuses (integers beyond 64 bits,
+    keys that are not strings)."""
+    try:
+        text = orjson.dumps(data).decode()
+    except TypeError:
+        text = json.dumps(data, ensure_ascii=False, separators=(",", ":"), allow_nan=False)
     return ServerSentEvent(data=text, event=name, id=str(event_id)).encode()
 
 

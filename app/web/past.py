@@ -90,6 +90,8 @@ def agent_before(service: ServiceState, run_id: int, tick: int) -> Rebuilt:
 def iterations_of(service: ServiceState, run_id: int, tick: int) -> dict[str, Any]:
     """Tick `tick` of the run decided again, iteration by iteration up to the selection."""
     rebuilt = agent_before(service, run_id, tick)
+    if hasattr(rebuilt.agent, "record_steps"):
+        setattr(rebuilt.agent, "record_steps", True)  # noqa: B010 (not in AgentLike)
     outcome = rebuilt.agent.tick()
     record = getattr(outcome, "record", None)
     if not record:

@@ -204,6 +204,9 @@ class Recorder:
         self._structures: dict[tuple[int, str], tuple[Any, int]] = {}
         """(run, kind) → the last structure written and its id (a cache: a miss only
         writes the structure again)."""
+        self._behaviours: dict[int, dict[str, repository.BehaviourRecord]] = {}
+        """run → name → the behaviour as a tick last wrote it (a cache: a miss only
+        writes the behaviour again), so a tick that learns one writes only what changed."""
 
     # --- the writer -------------------------------------------------------------------
 
@@ -296,6 +299,7 @@ class Recorder:
                     self._rows = None
         except Exception as error:
             self._structures.clear()  # ids written in the failed transaction are gone
+            self._behaviours.clear()  # and so are the behaviours it wrote
             if len(group) == 1:
                 logger.exception("a write failed")
                 group[0].resolve(error=error)
@@ -499,7 +503,10 @@ class Recorder:
         if record.goals is not None:
             written.goals = repository.sync_goals(session, run_id=run_id, goals=record.goals)
         if record.behaviours is not None:
-            repository.sync_behaviours(session, run_id=run_id, behaviours=record.behaviours)
+            written_before = self._behaviours.setdefault(run_id, {})
+            changed = [b for b in record.behaviours if written_before.get(b.name) != b]
+            repository.write_behaviours(session, run_id=run_id, behaviours=changed)
+            written_before.update((b.name, b) for b in changed)
         if record.snapshot is not None:
             self._write_rows(session)
             repository.save_snapshot(session, run_id=run_id, tick=tick, snapshot=record.snapshot)
@@ -527,7 +534,7 @@ class Recorder:
         for kind in STRUCTURE_KINDS:
             data = decision.structure(kind)
             last = self._structures.get((run_id, kind))
-            if last is not None and last[0] == data:
+            if last is not None and (last[0] is data or last[0] == data):
                 refs[kind] = last[1]
                 continue
             refs[kind] = repository.add_structure(

@@ -141,6 +141,11 @@ class AgentLock:
         self.release()
 
 
+def _settle(future: asyncio.Future[bool], value: bool) -> None:
+    if not future.done():
+        future.set_result(value)
+
+
 TickHook = Callable[[TickWritten], None]
 """Called after each tick is written (on the event loop, in tick order)."""
 
@@ -197,6 +202,8 @@ class Runner:
         self._writing: deque[asyncio.Future[bool]] = deque()
         """The ticks being written, oldest first (each done once written and published)."""
         self._wake = asyncio.Event()
+        self._napping: asyncio.Future[bool] | None = None
+        """What the loop awaits between ticks (`_nap`), resolved early by `wake`."""
         self._stop = asyncio.Event()
         self._task: asyncio.Task[None] | None = None
 
@@ -231,7 +238,7 @@ class Runner:
         """Stop the loop (a tick in progress finishes first), write the agent's snapshot
         and finish every queued write."""
         self._stop.set()
-        self._wake.set()
+        self.wake()
         if self._task is not None:
             # a loop that already ended (it never should) must not fail the shutdown
             await asyncio.gather(self._task, return_exceptions=True)
@@ -254,6 +261,8 @@ class Runner:
     def wake(self) -> None:
         """Let the loop re-read `running` and `tick_rate` now."""
         self._wake.set()
+        if self._napping is not None:
+            _settle(self._napping, True)
 
     def adopt(self, adopted: Adopted) -> None:
         """Make a run the current one (after its transaction committed)."""
@@ -289,13 +298,28 @@ class Runner:
             self._wake.clear()
             if self._stop.is_set():
                 break
-            try:
-                await asyncio.wait_for(self._wake.wait(), delay)
-            except TimeoutError:
-                pass
-            else:
+            if await self._nap(delay):
                 due = min(due, clock() + 1.0 / self.tick_rate)  # resumed or a new rate
         logger.info("runner loop stopped")
+
+    async def _nap(self, delay: float | None) -> bool:
+        """Wait `delay` seconds (None: until woken) or until `wake`; True when woken.
+
+        One future and one timer, where ``wait_for(event.wait(), delay)`` made a task per
+        tick (and with a delay of 0, as when the loop runs behind, cancelled it and waited
+        for the cancellation too)."""
+        if self._wake.is_set():
+            return True
+        loop = asyncio.get_running_loop()
+        napping: asyncio.Future[bool] = loop.create_future()
+        self._napping = napping
+        timer = None if delay is None else loop.call_later(delay, _settle, napping, False)
+        try:
+            return await napping
+        finally:
+            self._napping = None
+            if timer is not None:
+                timer.cancel()
 
     # --- ticking ------------------------------------------------------------------
 
