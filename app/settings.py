@@ -57,6 +57,11 @@ class HistorySettings(BaseModel):
         ge=1,
         description="events queued per SSE client; a client that falls this far behind is dropped",
     )
+    store_records: bool = Field(
+        False,
+        description="store every tick's decision record as it is made; by default a record "
+        "is recomputed, identically, by replay when GET /api/ticks/{tick} first asks for it",
+    )
 
 
 class Settings(BaseSettings):

@@ -13,13 +13,18 @@ touched: the store is only read and the agent is a new object.
 from __future__ import annotations
 
 import copy
+import json
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from app.scenarios.loader import load_scenario
 from app.scenarios.schema import ScenarioSpec
 from app.store import repository
+from app.store.db import json_text
 from app.store.models import Run
+from app.web.decisions import STRUCTURE_KINDS, capture, compact, expand
 from app.web.recorder import recording, with_overrides
 
 if TYPE_CHECKING:
@@ -116,3 +121,141 @@ def iterations_of(service: ServiceState, run_id: int, tick: int) -> dict[str, An
         },
         "matches_stored": (stored == decision["selected"]) if known else None,
     }
+
+
+class ReplayDivergedError(NotRebuildableError):
+    """The replay did not make the tick the run stored (the code or the store changed)."""
+
+
+RECORDS_KEPT = 4_096
+"""Decision records recomputed by replay that `ReplayedRecords` keeps (about 4 KB each)."""
+
+
+class ReplayedRecords:
+    """The decision records recomputed by replay, by (run, tick), the newest used kept.
+
+    One replay at a time (`lock`): a timeline being scrubbed asks for one tick after
+    another, and each replay fills the records of every tick it made."""
+
+    def __init__(self, size: int = RECORDS_KEPT) -> None:
+        self.size = size
+        self.lock = threading.Lock()
+        self._guard = threading.Lock()
+        self._records: OrderedDict[tuple[int, int], dict[str, Any]] = OrderedDict()
+        self.replays = 0
+        """Replays made (each fills up to ``snapshot_every`` records)."""
+
+    def get(self, run_id: int, tick: int) -> dict[str, Any] | None:
+        with self._guard:
+            record = self._records.get((run_id, tick))
+            if record is not None:
+                self._records.move_to_end((run_id, tick))
+            return record
+
+    def put(self, run_id: int, tick: int, record: dict[str, Any]) -> None:
+        with self._guard:
+            self._records[(run_id, tick)] = record
+            self._records.move_to_end((run_id, tick))
+            while len(self._records) > self.size:
+                self._records.popitem(last=False)
+
+
+def replayed_record(service: ServiceState, run_id: int, tick: int) -> dict[str, Any]:
+    """The decision record of stored tick `tick` of run `run_id`, recomputed: the answer
+    of ``GET /api/ticks/{tick}`` for a tick stored without its record (module docstring of
+    `app.web.routes.ticks`). Raises `NotRebuildableError` (`ReplayDivergedError` when the
+    replay does not make the stored tick)."""
+    records = service.runner.records
+    found = records.get(run_id, tick)
+    if found is not None:
+        return found
+    with records.lock:
+        found = records.get(run_id, tick)
+        if found is None:
+            found = _replay_records(service, run_id, tick)
+    return found
+
+
+def _replay_records(service: ServiceState, run_id: int, tick: int) -> dict[str, Any]:
+    """Replay run `run_id` from the newest kept snapshot before `tick` to the end of that
+    snapshot's span (or the newest stored tick), recording every tick, and keep each
+    tick's record; returns the one of `tick`.
+
+    As `agent_before`: each logged command is applied after the tick it followed, so a
+    tick's record is taken before the commands that followed it, as the run took it. Each
+    replayed tick is checked against its row (selected behaviour, position); the record
+    is that of the store's answer: `decisions.compact` and the structures through JSON and
+    back, with the row's energies (`decisions.expand`)."""
+    if tick < 1:
+        raise NotRebuildableError("ticks are numbered from 1")
+    with service.sessions() as session:
+        run = repository.get_run(session, run_id=run_id)
+        if run is None:
+            raise NotRebuildableError(f"no run {run_id}")
+        base = repository.snapshot_before(session, run_id=run_id, tick=tick - 1)
+        if base is None:
+            raise NotRebuildableError(
+                f"no snapshot of run {run_id} at or before tick {tick - 1} is kept to "
+                f"recompute the record of tick {tick} from"
+            )
+        last = max(tick, base.tick + service.settings.snapshot_every)
+        rows = {
+            row.tick: (row.selected, row.x, row.y, row.energies)
+            for row in repository.ticks_after(
+                session, run_id=run_id, after=base.tick, limit=last - base.tick
+            )
+        }
+        commands = repository.command_log(session, run_id=run_id, after_id=base.commands_through)
+        snapshot, now = copy.deepcopy(base.snapshot), base.tick
+        session.expunge(run)
+    if tick not in rows:
+        raise NotRebuildableError(f"tick {tick} is not stored in run {run_id}")
+    last = min(last, max(rows))
+    agent = recording(service.runner.recorder.agents.restore(run_spec(run), snapshot))
+    apply = service.runner.recorder.apply_command
+    records = service.runner.records
+    records.replays += 1
+    pending = list(commands)
+    wanted: dict[str, Any] | None = None
+    while True:
+        while pending and pending[0].tick <= now:
+            command = pending.pop(0)
+            try:
+                apply(agent, command.command, command.goal, command.motivation)
+            except (KeyError, ValueError) as error:
+                raise ReplayDivergedError(
+                    f"replaying run {run_id}: command {command.command} {command.goal!r} "
+                    f"after tick {command.tick} was refused ({error})"
+                ) from None
+        if now >= last:
+            break
+        outcome = agent.tick()
+        now = int(outcome.as_dict()["tick"])
+        stored = rows.get(now)
+        if stored is None:
+            continue  # not stored (pruned): nothing to check or keep
+        position = getattr(outcome, "position", None)
+        made = (
+            getattr(outcome, "selected", None),
+            None if position is None else position[0],
+            None if position is None else position[1],
+        )
+        if made != stored[:3]:
+            raise ReplayDivergedError(
+                f"the replay of run {run_id} does not make its stored tick {now} "
+                f"(selected {made[0]!r} at {made[1:]}, stored {stored[0]!r} at {stored[1:3]})"
+            )
+        decision = capture(agent, outcome)
+        if decision is None:
+            raise NotRebuildableError(f"run {run_id}'s agent makes no decision records")
+        record = json.loads(json_text(compact(decision, {})))
+        structures = json.loads(
+            json_text({kind: decision.structure(kind) for kind in STRUCTURE_KINDS})
+        )
+        answer = expand(now, stored[3], record, structures)
+        records.put(run_id, now, answer)
+        if now == tick:
+            wanted = answer
+    if wanted is None:
+        raise NotRebuildableError(f"tick {tick} of run {run_id} was not made again")
+    return wanted

@@ -178,6 +178,10 @@ class Runner:
 
         self.control = Controller(self)
         """Breakpoints, force and forbid (`app.web.control`)."""
+        from app.web.past import ReplayedRecords
+
+        self.records = ReplayedRecords()
+        """Decision records recomputed by replay (`app.web.past.replayed_record`)."""
         self.hooks: list[TickHook] = [self.publisher.tick_written, self.control.tick_written]
         self.clock = clock
         self.lock = AgentLock()
@@ -265,7 +269,15 @@ class Runner:
             _settle(self._napping, True)
 
     def adopt(self, adopted: Adopted) -> None:
-        """Make a run the current one (after its transaction committed)."""
+        """Make a run the current one (after its transaction committed).
+
+        Its agent makes decision records only with ``history.store_records``: otherwise
+        the store keeps none and ``GET /api/ticks/{tick}`` recomputes them by replay
+        (`app.web.past.replayed_record`), which takes the record's cost off every tick."""
+        if hasattr(adopted.agent, "record_decisions"):
+            setattr(  # noqa: B010 (not in the AgentLike protocol)
+                adopted.agent, "record_decisions", self.settings.history.store_records
+            )
         self._agent = adopted.agent
         self.spec = adopted.spec
         self.run_id = adopted.run_id

@@ -21,8 +21,8 @@ from app.settings import SQLITE_INT_MAX
 from app.store import repository
 from app.store.models import Run
 from app.web.decisions import expand
-from app.web.deps import RunnerDep, ServiceDep, SessionDep
-from app.web.past import NotRebuildableError, iterations_of
+from app.web.deps import RunnerDep, ServiceDep, ServiceState, SessionDep
+from app.web.past import NotRebuildableError, ReplayDivergedError, iterations_of, replayed_record
 
 router = APIRouter(prefix="/api", tags=["ticks"])
 
@@ -41,17 +41,28 @@ def chosen_run(session: SessionDep, runner: RunnerDep, run: int | None) -> Run:
     return row
 
 
-def stored_tick(session: SessionDep, run: Run, tick: int) -> dict[str, Any]:
-    """The stored tick in the API's shape, or 404 saying which ticks are stored."""
+def stored_tick(
+    session: SessionDep, run: Run, tick: int, service: ServiceState | None = None
+) -> dict[str, Any]:
+    """The stored tick in the API's shape, or 404 saying which ticks are stored; a tick
+    stored without its record gets it recomputed by replay when `service` is given
+    (404 when it cannot be, 409 when the replay does not make the stored tick)."""
     row = repository.get_tick(session, run_id=run.id, tick=tick)
     if row is None:
         oldest, newest = repository.tick_range(session, run_id=run.id)
         stored = "none yet" if oldest is None else f"{oldest} to {newest}"
         raise HTTPException(404, f"tick {tick} is not stored in run {run.id} (stored: {stored})")
     if row.record is None:
-        raise HTTPException(
-            404, f"tick {tick} of run {run.id} was stored without a decision record"
-        )
+        if service is None:
+            raise HTTPException(
+                404, f"tick {tick} of run {run.id} was stored without a decision record"
+            )
+        try:
+            return replayed_record(service, run.id, tick)
+        except ReplayDivergedError as error:
+            raise HTTPException(409, str(error)) from None
+        except NotRebuildableError as error:
+            raise HTTPException(404, str(error)) from None
     refs = dict(row.record.get("refs", {}))
     found = repository.structures(session, refs.values())
     structures = {kind: found[i].data for kind, i in refs.items() if i in found}
@@ -60,12 +71,16 @@ def stored_tick(session: SessionDep, run: Run, tick: int) -> dict[str, Any]:
 
 @router.get("/ticks/{tick}")
 def get_tick(
-    tick: TickPath, session: SessionDep, runner: RunnerDep, run: RunQuery = None
+    tick: TickPath,
+    session: SessionDep,
+    runner: RunnerDep,
+    service: ServiceDep,
+    run: RunQuery = None,
 ) -> dict[str, Any]:
     """Why the tick's behaviour won: every behaviour's energy split by source, executable,
     bonus; threshold, iterations, runner-up, margin, reason; the network, world and
     goals of that tick."""
-    return stored_tick(session, chosen_run(session, runner, run), tick)
+    return stored_tick(session, chosen_run(session, runner, run), tick, service)
 
 
 @router.get("/ticks/{tick}/iterations")
