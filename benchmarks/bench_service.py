@@ -7,12 +7,14 @@ Run from the project root (about a minute, 127.0.0.1 only):
 1. **Persisted vs bare tick** (in this process, ``dbn-cake`` seed 0, ticks 1 to
    ``--ticks``): the bare agent (`Agent.tick` in a loop) against the runner's loop
    running as fast as it can (tick rate 1 000) on a fresh SQLite file: each tick under
-   the lock, its records taken from the agent (its decision record included), written
-   by the recorder (group commit on the event loop), its events published. Wall time
+   the lock, its records taken from the agent, written by the recorder (group commit on
+   the event loop), its events published (the agent makes no decision record: the
+   service recomputes records on request, `app.web.past.replayed_record`). Wall time
    and the process's CPU time per tick (every thread) are both shown (on a shared,
    loaded machine the CPU time is the steadier measure of what persistence costs).
    Shown beside them, not instead: the bare tick with the decision record switched on
-   (what the agent itself spends on the record the service stores), and the persisted
+   (what the agent would spend on the record with ``history.store_records``, which
+   stores it every tick as before), and the persisted
    tick's CPU time with the loop paced at `PACED_RATE` (each tick its own commit, as at
    20 ticks/s) against the bare tick paced alike (a tick after a pause runs on cold
    caches and costs more than one of a tight loop, bare or not). The process is first
@@ -66,8 +68,8 @@ def bare_ticks(
     ticks: int, *, record: bool = False, rate: float | None = None
 ) -> tuple[float, float]:
     """Mean wall and CPU seconds per `Agent.tick` over ticks 2..`ticks` of a fresh agent;
-    with `record`, the agent makes the decision record the service stores
-    (`Agent.record_decisions`); with `rate`, one tick every ``1 / rate`` seconds (the
+    with `record`, the agent makes the decision record that ``history.store_records``
+    stores (`Agent.record_decisions`); with `rate`, one tick every ``1 / rate`` seconds (the
     process sleeps in between, which is no CPU time)."""
     from app.agent.agent import Agent
     from app.scenarios.loader import load_scenario

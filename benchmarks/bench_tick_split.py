@@ -9,10 +9,12 @@ Each repeat runs the bare agent tick and then the runner's loop flat out on a fr
 SQLite file (`bench_service.bare_ticks`, `bench_service.persisted_ticks`, warmed up and
 the heap frozen as ``dbn serve`` does), with the process's CPU time (`time.process_time`)
 summed over every call of the functions below; each line is the median over the repeats
-of that sum divided by the ticks. Parts nest (``advance`` holds ``agent tick`` and
-``capture``, ``write`` holds ``record_tick`` and ``insert ticks``), and what runs inside a
-part, garbage collection included, counts for it. The timers cost a little themselves,
-so the persisted total here is slightly above `bench_service`'s.
+of that sum divided by the ticks. Parts nest (``advance`` holds ``agent tick``, ``write``
+holds ``record_tick`` and ``insert ticks``), and what runs inside a part, garbage
+collection included, counts for it. The service's agent makes no decision record (they
+are recomputed on request, `app.web.past.replayed_record`), so none is timed here. The
+timers cost a little themselves, so the persisted total here is slightly above
+`bench_service`'s.
 """
 
 from __future__ import annotations
@@ -54,18 +56,19 @@ def parts() -> list[tuple[Any, str, str]]:
 
     return [
         (runner.Runner, "_advance", "advance (lock held)"),
-        (Agent, "tick", "  agent tick (with record)"),
-        (runner, "capture_decision", "  capture: world, goals"),
+        (Agent, "tick", "  agent tick"),
         (runner, "jsonable", "  jsonable(result)"),
         (Agent, "snapshot", "  agent snapshot (every 50)"),
         (recorder.Recorder, "_commit", "write (group commit)"),
         (recorder.Recorder, "record_tick", "  record_tick"),
-        (recorder.Recorder, "_decision_record", "    decision record, structures"),
         (repository, "save_snapshot", "    save snapshot (every 50)"),
+        (repository, "prune_ticks", "    prune history (every 50)"),
         (repository, "sync_goals", "    goals changed"),
-        (repository, "sync_behaviours", "    behaviours learned"),
+        (repository, "write_behaviours", "    behaviours learned"),
+        (repository, "add_tags", "    tags read"),
         (repository, "add_ticks", "  insert ticks (executemany)"),
-        (Publisher, "tick_written", "publish tick event"),
+        (runner.Runner, "_finish", "publish (tick written)"),
+        (Publisher, "tick_written", "  tick event"),
     ]
 
 

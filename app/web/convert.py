@@ -16,6 +16,7 @@ from collections.abc import Mapping, Sequence
 from datetime import datetime
 from typing import TYPE_CHECKING, Any
 
+import orjson
 from pydantic import BaseModel
 
 from app.agent.tags import TagFormatError, load_tag_json
@@ -46,6 +47,18 @@ def jsonable(value: Any) -> Any:
     if kind is list or kind is tuple:
         return [jsonable(v) for v in value]
     return _jsonable_other(value)
+
+
+def plain_json(value: Any) -> Any:
+    """`jsonable(value)`, by a round trip through orjson where it can (twice as fast on a
+    tick's result, converted every tick): orjson writes what `jsonable` makes (tuples as
+    lists, dataclasses as their fields, enums as their values, non-finite floats as
+    null); what it refuses (sets, pydantic models, keys that are not strings, integers
+    beyond 64 bits) goes through `jsonable`."""
+    try:
+        return orjson.loads(orjson.dumps(value))
+    except TypeError:
+        return jsonable(value)
 
 
 def _jsonable_other(value: Any) -> Any:

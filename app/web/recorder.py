@@ -45,7 +45,7 @@ from app.scenarios.schema import ScenarioSpec
 from app.settings import Settings
 from app.store import repository
 from app.store.models import CommandRow, GoalRow, TickRow
-from app.web.convert import behaviour_records, goal_records, jsonable
+from app.web.convert import behaviour_records, goal_records, plain_json
 from app.web.decisions import STRUCTURE_KINDS, DecisionCapture, compact
 
 if TYPE_CHECKING:
@@ -448,7 +448,7 @@ class Recorder:
             if tick >= last:
                 return tick
             try:
-                result = jsonable(agent.tick().as_dict())
+                result = plain_json(agent.tick().as_dict())
             except Exception as error:
                 logger.exception("replaying run %d failed at tick %d", run_id, tick + 1)
                 self._diverged(run_id, tick + 1, f"{type(error).__name__}: {error}")

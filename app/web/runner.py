@@ -40,6 +40,7 @@ from app.web.convert import (
     goal_records,
     goal_view,
     jsonable,
+    plain_json,
     tag_records,
     tick_event_data,
 )
@@ -415,7 +416,7 @@ class Runner:
         clients."""
         agent = self.agent
         outcome = agent.tick()
-        result = jsonable(outcome.as_dict())
+        result = plain_json(outcome.as_dict())
         self.agent_tick = int(result["tick"])
         if result.get("breakpoints"):
             self.running = False  # a breakpoint fired: no tick after this one (app.web.control)
