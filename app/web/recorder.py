@@ -201,6 +201,8 @@ class Recorder:
         """The tick rows of the group being written (inserted together at its end)."""
         self._ticks_waiting = 0
         """Ticks queued since the last flush (their group waits at most `GROUP_DELAY`)."""
+        self._flush_due = 0.0
+        """When the waiting group is written (loop time): `GROUP_DELAY` after its newest tick."""
         self._structures: dict[tuple[int, str], tuple[Any, int]] = {}
         """(run, kind) → the last structure written and its id (a cache: a miss only
         writes the structure again)."""
@@ -216,11 +218,11 @@ class Recorder:
         self._pending.append(_Job(loop, future, **job))
         if tick and self._ticks_waiting < GROUP_TICKS - 1:
             self._ticks_waiting += 1
-            if isinstance(self._flush_handle, asyncio.TimerHandle):
-                self._flush_handle.cancel()  # the wait starts again from the newest tick
-                self._flush_handle = None
+            # the wait starts again from the newest tick: the timer already set, if any,
+            # waits on when it fires (one timer per group, not one per tick)
+            self._flush_due = loop.time() + GROUP_DELAY
             if self._flush_handle is None:  # a few more ticks may join this group
-                self._flush_handle = loop.call_later(GROUP_DELAY, self._flush)
+                self._flush_handle = loop.call_at(self._flush_due, self._flush_later)
             return future
         if self._flush_handle is not None and isinstance(self._flush_handle, asyncio.TimerHandle):
             self._flush_handle.cancel()
@@ -259,6 +261,14 @@ class Recorder:
 
     def close(self) -> None:
         """Write what is still queued."""
+        self._flush()
+
+    def _flush_later(self) -> None:
+        """The group's timer: write now, or wait on until `_flush_due` if a tick joined."""
+        loop = asyncio.get_running_loop()
+        if loop.time() < self._flush_due:
+            self._flush_handle = loop.call_at(self._flush_due, self._flush_later)
+            return
         self._flush()
 
     def _flush(self) -> None:

@@ -323,6 +323,9 @@ class Runner:
         for the cancellation too)."""
         if self._wake.is_set():
             return True
+        if delay is not None and delay <= 0:
+            await asyncio.sleep(0)  # behind schedule: let the rest of the loop run, no timer
+            return self._wake.is_set()
         loop = asyncio.get_running_loop()
         napping: asyncio.Future[bool] = loop.create_future()
         self._napping = napping

@@ -51,5 +51,5 @@ async def test_runner_when_loop_runs_flat_out_then_ticks_share_commits_and_all_a
         engine.dispose()
     assert published[:TICKS] == list(range(1, TICKS + 1))
     assert [r.tick for r in rows][:TICKS] == list(range(1, TICKS + 1))
-    assert all(r.record is not None for r in rows)
+    assert all(r.record is None for r in rows)  # recomputed on request (app.web.past)
     assert runner.recorder.commits < TICKS  # grouped: fewer commits than ticks
