@@ -1,8 +1,11 @@
 """Decision records as the service takes, stores and shows them (`GET /api/ticks/{tick}`).
 
-Every tick of the service's agent carries its decision record (`app.engine.record`, via
-`Agent.record_decisions`). `capture` takes it under the runner's lock together with the
-world and the goals of the tick. The store keeps it compactly:
+A decision record (`app.engine.record`, made when `Agent.record_decisions` is set) is
+taken by `capture` together with the world and the goals of the tick. By default the
+service's agent makes none and ``GET /api/ticks/{tick}`` recomputes the record of a
+stored tick by replay (`app.web.past.replayed_record`) into exactly the answer the store
+would give; with ``history.store_records`` every tick's record is taken under the
+runner's lock and the store keeps it compactly:
 
 - per tick (``ticks.record``, one JSON column of the row the tick writes anyway): the
   numbers of the decision (selected, runner-up, margin, reason, threshold, iterations,

@@ -229,7 +229,15 @@ def _replay_records(service: ServiceState, run_id: int, tick: int) -> dict[str, 
                 ) from None
         if now >= last:
             break
-        outcome = agent.tick()
+        try:
+            outcome = agent.tick()
+        except Exception as error:  # as the run's tick did (a failed tick has no row)
+            if wanted is not None:
+                break
+            raise ReplayDivergedError(
+                f"the replay of run {run_id} fails after tick {now} before it reaches tick "
+                f"{tick} ({type(error).__name__}: {error})"
+            ) from None
         now = int(outcome.as_dict()["tick"])
         stored = rows.get(now)
         if stored is None:
@@ -241,6 +249,8 @@ def _replay_records(service: ServiceState, run_id: int, tick: int) -> dict[str, 
             None if position is None else position[1],
         )
         if made != stored[:3]:
+            if wanted is not None:
+                break  # the records kept so far were checked tick by tick
             raise ReplayDivergedError(
                 f"the replay of run {run_id} does not make its stored tick {now} "
                 f"(selected {made[0]!r} at {made[1:]}, stored {stored[0]!r} at {stored[1:3]})"

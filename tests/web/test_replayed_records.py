@@ -14,9 +14,11 @@ from typing import Any
 
 import httpx
 import pytest
+from sqlalchemy import update
 
 from app.settings import Settings
 from app.store import repository
+from app.store.models import TickRow
 from app.web.app import create_app
 from app.web.deps import ServiceState
 from app.web.past import replayed_record
@@ -105,3 +107,23 @@ async def test_replayed_records_when_asked_in_any_order_then_equal_the_stored_on
         assert again is replayed_record(service, service.runner.run_id, 7)  # kept
         missing = await client.get(f"/api/ticks/{last + 1}")
         assert missing.status_code == 404
+
+
+async def test_replayed_record_when_stored_tick_differs_then_409_and_earlier_ticks_served(
+    tmp_path: Path, migrated_template: Path
+) -> None:
+    settings = settings_for(tmp_path, migrated_template, "changed", "dbn-cake", False)
+    async with service_and_client(settings) as (service, client):
+        await steps(client, 30)
+        with service.sessions.begin() as session:
+            session.execute(
+                update(TickRow)
+                .where(TickRow.run_id == service.runner.run_id, TickRow.tick == 25)
+                .values(selected="Not A Behaviour")
+            )
+        changed = await client.get("/api/ticks/25")
+        assert changed.status_code == 409
+        assert "does not make its stored tick 25" in changed.json()["detail"]
+        before = await client.get("/api/ticks/24")  # same span, made before tick 25
+        assert before.status_code == 200 and before.json()["tick"] == 24
+        assert (await client.get("/api/ticks/10")).status_code == 200

@@ -1,8 +1,11 @@
 """Decision records of stored ticks: ``GET /api/ticks/{tick}`` and its iterations.
 
-``GET /api/ticks/{tick}?run=ID`` gives the stored record of a tick of the current run (or
-of run ID) in the shape of `app.web.decisions.expand`; it is read from the store, so it
-answers the same after the run has moved on and after a restart. ``GET
+``GET /api/ticks/{tick}?run=ID`` gives the record of a stored tick of the current run (or
+of run ID) in the shape of `app.web.decisions.expand`, the same after the run has moved
+on and after a restart: read from the store when the tick was stored with its record
+(``history.store_records``), else recomputed by replay from the newest kept snapshot
+before it and kept in memory for the next requests (`app.web.past.replayed_record`:
+identical to the stored answer; 409 when the replay does not make the stored tick). ``GET
 /api/ticks/{tick}/iterations`` gives the spreading iteration by iteration up to the
 selection: it is not stored but recomputed, deterministically, by rebuilding the agent
 before the tick from the newest kept snapshot and the command log and deciding the tick
