@@ -57,7 +57,7 @@ def parts() -> list[tuple[Any, str, str]]:
     return [
         (runner.Runner, "_advance", "advance (lock held)"),
         (Agent, "tick", "  agent tick"),
-        (runner, "jsonable", "  jsonable(result)"),
+        (runner, "plain_json", "  plain_json(result)"),
         (Agent, "snapshot", "  agent snapshot (every 50)"),
         (recorder.Recorder, "_commit", "write (group commit)"),
         (recorder.Recorder, "record_tick", "  record_tick"),
