@@ -127,8 +127,9 @@ class ReplayDivergedError(NotRebuildableError):
     """The replay did not make the tick the run stored (the code or the store changed)."""
 
 
-RECORDS_KEPT = 4_096
-"""Decision records recomputed by replay that `ReplayedRecords` keeps (about 4 KB each)."""
+RECORDS_KEPT = 512
+"""Decision records recomputed by replay that `ReplayedRecords` keeps: ten spans of 50
+ticks, about 8 MB (a record of ``dbn-cake`` is some 16 KB, as JSON and in memory alike)."""
 
 
 class ReplayedRecords:
