@@ -45,7 +45,7 @@ from app.scenarios.schema import ScenarioSpec
 from app.settings import Settings
 from app.store import repository
 from app.store.models import CommandRow, GoalRow, TickRow
-from app.web.convert import behaviour_records, goal_records, jsonable
+from app.web.convert import behaviour_records, goal_records, plain_json
 from app.web.decisions import STRUCTURE_KINDS, DecisionCapture, compact
 
 if TYPE_CHECKING:
@@ -201,9 +201,14 @@ class Recorder:
         """The tick rows of the group being written (inserted together at its end)."""
         self._ticks_waiting = 0
         """Ticks queued since the last flush (their group waits at most `GROUP_DELAY`)."""
+        self._flush_due = 0.0
+        """When the waiting group is written (loop time): `GROUP_DELAY` after its newest tick."""
         self._structures: dict[tuple[int, str], tuple[Any, int]] = {}
         """(run, kind) → the last structure written and its id (a cache: a miss only
         writes the structure again)."""
+        self._behaviours: dict[int, dict[str, repository.BehaviourRecord]] = {}
+        """run → name → the behaviour as a tick last wrote it (a cache: a miss only
+        writes the behaviour again), so a tick that learns one writes only what changed."""
 
     # --- the writer -------------------------------------------------------------------
 
@@ -213,11 +218,11 @@ class Recorder:
         self._pending.append(_Job(loop, future, **job))
         if tick and self._ticks_waiting < GROUP_TICKS - 1:
             self._ticks_waiting += 1
-            if isinstance(self._flush_handle, asyncio.TimerHandle):
-                self._flush_handle.cancel()  # the wait starts again from the newest tick
-                self._flush_handle = None
+            # the wait starts again from the newest tick: the timer already set, if any,
+            # waits on when it fires (one timer per group, not one per tick)
+            self._flush_due = loop.time() + GROUP_DELAY
             if self._flush_handle is None:  # a few more ticks may join this group
-                self._flush_handle = loop.call_later(GROUP_DELAY, self._flush)
+                self._flush_handle = loop.call_at(self._flush_due, self._flush_later)
             return future
         if self._flush_handle is not None and isinstance(self._flush_handle, asyncio.TimerHandle):
             self._flush_handle.cancel()
@@ -258,6 +263,14 @@ class Recorder:
         """Write what is still queued."""
         self._flush()
 
+    def _flush_later(self) -> None:
+        """The group's timer: write now, or wait on until `_flush_due` if a tick joined."""
+        loop = asyncio.get_running_loop()
+        if loop.time() < self._flush_due:
+            self._flush_handle = loop.call_at(self._flush_due, self._flush_later)
+            return
+        self._flush()
+
     def _flush(self) -> None:
         """Write everything queued since the last flush, in order: consecutive records in
         one transaction, `run` work alone."""
@@ -296,6 +309,7 @@ class Recorder:
                     self._rows = None
         except Exception as error:
             self._structures.clear()  # ids written in the failed transaction are gone
+            self._behaviours.clear()  # and so are the behaviours it wrote
             if len(group) == 1:
                 logger.exception("a write failed")
                 group[0].resolve(error=error)
@@ -444,7 +458,7 @@ class Recorder:
             if tick >= last:
                 return tick
             try:
-                result = jsonable(agent.tick().as_dict())
+                result = plain_json(agent.tick().as_dict())
             except Exception as error:
                 logger.exception("replaying run %d failed at tick %d", run_id, tick + 1)
                 self._diverged(run_id, tick + 1, f"{type(error).__name__}: {error}")
@@ -499,7 +513,10 @@ class Recorder:
         if record.goals is not None:
             written.goals = repository.sync_goals(session, run_id=run_id, goals=record.goals)
         if record.behaviours is not None:
-            repository.sync_behaviours(session, run_id=run_id, behaviours=record.behaviours)
+            written_before = self._behaviours.setdefault(run_id, {})
+            changed = [b for b in record.behaviours if written_before.get(b.name) != b]
+            repository.write_behaviours(session, run_id=run_id, behaviours=changed)
+            written_before.update((b.name, b) for b in changed)
         if record.snapshot is not None:
             self._write_rows(session)
             repository.save_snapshot(session, run_id=run_id, tick=tick, snapshot=record.snapshot)
@@ -527,7 +544,7 @@ class Recorder:
         for kind in STRUCTURE_KINDS:
             data = decision.structure(kind)
             last = self._structures.get((run_id, kind))
-            if last is not None and last[0] == data:
+            if last is not None and (last[0] is data or last[0] == data):
                 refs[kind] = last[1]
                 continue
             refs[kind] = repository.add_structure(

@@ -40,6 +40,7 @@ from app.web.convert import (
     goal_records,
     goal_view,
     jsonable,
+    plain_json,
     tag_records,
     tick_event_data,
 )
@@ -141,6 +142,11 @@ class AgentLock:
         self.release()
 
 
+def _settle(future: asyncio.Future[bool], value: bool) -> None:
+    if not future.done():
+        future.set_result(value)
+
+
 TickHook = Callable[[TickWritten], None]
 """Called after each tick is written (on the event loop, in tick order)."""
 
@@ -173,6 +179,10 @@ class Runner:
 
         self.control = Controller(self)
         """Breakpoints, force and forbid (`app.web.control`)."""
+        from app.web.past import ReplayedRecords
+
+        self.records = ReplayedRecords()
+        """Decision records recomputed by replay (`app.web.past.replayed_record`)."""
         self.hooks: list[TickHook] = [self.publisher.tick_written, self.control.tick_written]
         self.clock = clock
         self.lock = AgentLock()
@@ -197,6 +207,8 @@ class Runner:
         self._writing: deque[asyncio.Future[bool]] = deque()
         """The ticks being written, oldest first (each done once written and published)."""
         self._wake = asyncio.Event()
+        self._napping: asyncio.Future[bool] | None = None
+        """What the loop awaits between ticks (`_nap`), resolved early by `wake`."""
         self._stop = asyncio.Event()
         self._task: asyncio.Task[None] | None = None
 
@@ -231,7 +243,7 @@ class Runner:
         """Stop the loop (a tick in progress finishes first), write the agent's snapshot
         and finish every queued write."""
         self._stop.set()
-        self._wake.set()
+        self.wake()
         if self._task is not None:
             # a loop that already ended (it never should) must not fail the shutdown
             await asyncio.gather(self._task, return_exceptions=True)
@@ -254,9 +266,19 @@ class Runner:
     def wake(self) -> None:
         """Let the loop re-read `running` and `tick_rate` now."""
         self._wake.set()
+        if self._napping is not None:
+            _settle(self._napping, True)
 
     def adopt(self, adopted: Adopted) -> None:
-        """Make a run the current one (after its transaction committed)."""
+        """Make a run the current one (after its transaction committed).
+
+        Its agent makes decision records only with ``history.store_records``: otherwise
+        the store keeps none and ``GET /api/ticks/{tick}`` recomputes them by replay
+        (`app.web.past.replayed_record`), which takes the record's cost off every tick."""
+        if hasattr(adopted.agent, "record_decisions"):
+            setattr(  # noqa: B010 (not in the AgentLike protocol)
+                adopted.agent, "record_decisions", self.settings.history.store_records
+            )
         self._agent = adopted.agent
         self.spec = adopted.spec
         self.run_id = adopted.run_id
@@ -289,13 +311,31 @@ class Runner:
             self._wake.clear()
             if self._stop.is_set():
                 break
-            try:
-                await asyncio.wait_for(self._wake.wait(), delay)
-            except TimeoutError:
-                pass
-            else:
+            if await self._nap(delay):
                 due = min(due, clock() + 1.0 / self.tick_rate)  # resumed or a new rate
         logger.info("runner loop stopped")
+
+    async def _nap(self, delay: float | None) -> bool:
+        """Wait `delay` seconds (None: until woken) or until `wake`; True when woken.
+
+        One future and one timer, where ``wait_for(event.wait(), delay)`` made a task per
+        tick (and with a delay of 0, as when the loop runs behind, cancelled it and waited
+        for the cancellation too)."""
+        if self._wake.is_set():
+            return True
+        if delay is not None and delay <= 0:
+            await asyncio.sleep(0)  # behind schedule: let the rest of the loop run, no timer
+            return self._wake.is_set()
+        loop = asyncio.get_running_loop()
+        napping: asyncio.Future[bool] = loop.create_future()
+        self._napping = napping
+        timer = None if delay is None else loop.call_later(delay, _settle, napping, False)
+        try:
+            return await napping
+        finally:
+            self._napping = None
+            if timer is not None:
+                timer.cancel()
 
     # --- ticking ------------------------------------------------------------------
 
@@ -379,7 +419,7 @@ class Runner:
         clients."""
         agent = self.agent
         outcome = agent.tick()
-        result = jsonable(outcome.as_dict())
+        result = plain_json(outcome.as_dict())
         self.agent_tick = int(result["tick"])
         if result.get("breakpoints"):
             self.running = False  # a breakpoint fired: no tick after this one (app.web.control)
