@@ -4,13 +4,17 @@ Starts `dbn serve` on 127.0.0.1 (a temporary SQLite file, scenario `dbn-cake`), 
 run reach `--window` ticks at full speed, then sets `--rate` ticks per second and
 measures, in Playwright-driven Chromium (Debian's /usr/bin/chromium):
 
-- Charts page: time from navigation until the whole window is drawn (the page sets
-  ``body[data-history-loaded]`` and ``data-chart-ticks``), bytes the page loaded
+- Charts page: time from navigation start until the whole window is drawn (the first
+  animation frame after the page sets ``body[data-history-loaded]`` and
+  ``data-chart-ticks``, read in the page; also the driver's wall time from `goto` until it
+  sees that, which adds its own round trips), bytes the page loaded
   (Resource Timing, encoded bodies), then for `--seconds` while live: frames per second
   and the 95th percentile of frame
   times (requestAnimationFrame deltas), and long tasks (PerformanceObserver, > 50 ms).
 - Network page: its main thread's busy share while live, from CDP
-  ``Performance.getMetrics`` (TaskDuration over wall time), and its long tasks.
+  ``Performance.getMetrics`` (TaskDuration over wall time), and its long tasks; the same
+  for the Goals page, which only follows the stream, as the baseline of the same run
+  (what any page pays for 100 events a second and its frames).
 
 Each measurement is repeated `--repeats` times, interleaved, and the median printed;
 `--json` prints one JSON document. Everything is bounded: the server is stopped at the end
@@ -30,6 +34,7 @@ import statistics
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -74,6 +79,11 @@ PROBE = """() => {
 }"""
 
 
+def _drain(stream: Any) -> None:
+    for _ in stream:
+        pass
+
+
 @contextlib.contextmanager
 def serve(folder: Path, tick_rate: float) -> Iterator[str]:
     """`dbn serve` in a subprocess on a free port; yields its URL, stops it at the end."""
@@ -96,6 +106,9 @@ def serve(folder: Path, tick_rate: float) -> Iterator[str]:
                 url = line.split()[3].rstrip("/")
         if url is None:
             raise RuntimeError(f"`dbn serve` printed no URL; see {folder / 'server.log'}")
+        # The access log goes to stdout: read it on, or the server blocks once the pipe
+        # is full (a few hundred requests).
+        threading.Thread(target=_drain, args=(process.stdout,), daemon=True).start()
         yield url
     finally:
         if process.poll() is None:
@@ -127,18 +140,33 @@ def percentile(values: list[float], q: float) -> float:
     return ordered[min(len(ordered) - 1, int(q * len(ordered)))]
 
 
+# In the page, from navigation start (performance.now()): the first animation frame after
+# the page says the whole window is in its charts (the frame that paints it).
+DRAWN = """(n) => {
+  window.__drawn = null;
+  const check = () => {
+    const body = document.body;
+    if (window.__drawn !== null || !body || body.dataset.historyLoaded !== 'true'
+        || Number(body.dataset.chartTicks || 0) < n) return;
+    window.__drawn = -1;
+    requestAnimationFrame(() => { window.__drawn = performance.now(); });
+  };
+  new MutationObserver(check).observe(document, {
+    attributes: true, subtree: true, attributeFilter: ['data-history-loaded', 'data-chart-ticks'],
+  });
+}"""
+
+
 def measure_charts(browser: Any, url: str, window: int, seconds: float) -> dict[str, float]:
     context = browser.new_context(viewport={"width": 1280, "height": 800})
     page = context.new_page()
+    ticks = min(window, 3000)
+    page.add_init_script(f"({DRAWN})({ticks})")
     started = time.monotonic()
     page.goto(url + "/charts")
-    page.wait_for_function(
-        "(n) => document.body.dataset.historyLoaded === 'true'"
-        " && Number(document.body.dataset.chartTicks || 0) >= n",
-        arg=min(window, 3000),
-        timeout=30_000,
-    )
+    page.wait_for_function("() => window.__drawn > 0", timeout=30_000)
     loaded_s = time.monotonic() - started
+    drawn_s = page.evaluate("() => window.__drawn") / 1000
     loaded_bytes = page.evaluate(
         "() => performance.getEntriesByType('navigation').concat("
         "performance.getEntriesByType('resource'))"
@@ -151,6 +179,7 @@ def measure_charts(browser: Any, url: str, window: int, seconds: float) -> dict[
     context.close()
     frames = data["frames"][1:]
     return {
+        "drawn_s": drawn_s,
         "load_s": loaded_s,
         "load_kB": loaded_bytes / 1000,
         "fps": len(frames) / (sum(frames) / 1000) if frames else 0.0,
@@ -160,11 +189,18 @@ def measure_charts(browser: Any, url: str, window: int, seconds: float) -> dict[
     }
 
 
-def measure_network(browser: Any, url: str, seconds: float) -> dict[str, float]:
+def measure_network(
+    browser: Any, url: str, seconds: float, path: str = "/network"
+) -> dict[str, float]:
+    """Main-thread share of the Network page while live, or of the page at `path` (the
+    Goals page `/`, which only follows the stream: the baseline of the same run)."""
     context = browser.new_context(viewport={"width": 1280, "height": 800})
     page = context.new_page()
-    page.goto(url + "/network")
-    page.wait_for_function("() => Number(document.body.dataset.nodes || 0) > 0", timeout=30_000)
+    page.goto(url + path)
+    if path == "/network":
+        page.wait_for_function("() => Number(document.body.dataset.nodes || 0) > 0", timeout=30_000)
+    else:
+        page.wait_for_function("() => document.body.dataset.live === 'open'", timeout=30_000)
     page.wait_for_timeout(1000)  # the first layout is done and settled
     cdp = context.new_cdp_session(page)
     cdp.send("Performance.enable", {"timeDomain": "threadTicks"})
@@ -208,6 +244,7 @@ def main(argv: list[str] | None = None) -> int:
         fill(client, url, args.window, args.rate)
         charts: list[dict[str, float]] = []
         network: list[dict[str, float]] = []
+        baseline: list[dict[str, float]] = []
         with sync_playwright() as playwright:
             browser = playwright.chromium.launch(
                 executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS
@@ -215,6 +252,7 @@ def main(argv: list[str] | None = None) -> int:
             for _ in range(args.repeats):
                 charts.append(measure_charts(browser, url, args.window, args.seconds))
                 network.append(measure_network(browser, url, args.seconds))
+                baseline.append(measure_network(browser, url, args.seconds, path="/"))
             browser.close()
         tick_start = client.get(url + "/api/runner").json()["tick"]
         time.sleep(2)
@@ -226,6 +264,7 @@ def main(argv: list[str] | None = None) -> int:
         "window": args.window,
         "charts": {k: statistics.median(r[k] for r in charts) for k in charts[0]},
         "network": {k: statistics.median(r[k] for r in network) for k in network[0]},
+        "baseline_goals_page": {k: statistics.median(r[k] for r in baseline) for k in baseline[0]},
         "repeats": args.repeats,
     }
     if args.json:
@@ -236,13 +275,20 @@ def main(argv: list[str] | None = None) -> int:
         f"server: {args.rate:g} ticks/s asked, {achieved:.0f} achieved; window {args.window} ticks"
     )
     print(
-        f"charts:  data on screen {c['load_s']:.2f} s ({c['load_kB']:.0f} kB), "
+        f"charts:  data on screen {c['drawn_s']:.2f} s from navigation start "
+        f"({c['load_s']:.2f} s as the driver sees it, {c['load_kB']:.0f} kB), "
         f"{c['fps']:.1f} fps, p95 frame {c['p95_frame_ms']:.1f} ms, "
         f"long tasks {c['long_tasks_ms']:.0f} ms in {args.seconds:g} s"
     )
     print(
         f"network: main thread {n['main_thread_pct']:.1f} %, {n['fps']:.1f} fps, "
         f"long tasks {n['long_tasks_ms']:.0f} ms in {args.seconds:g} s"
+    )
+    b = result["baseline_goals_page"]
+    ratio = n["main_thread_pct"] / b["main_thread_pct"]
+    print(
+        f"baseline (Goals page, follows the stream only): main thread "
+        f"{b['main_thread_pct']:.1f} %; Network page {ratio:.2f}×"
     )
     print(f"(medians of {args.repeats} interleaved repeats)")
     return 0

@@ -19,7 +19,7 @@
 // Names reach the canvases as data and the legend and lists as textContent, never as
 // HTML. The canvases' text alternative is the summary table below them.
 
-import { api, clear, element, formatEnergy, on, start } from "./live.js";
+import { api, clear, element, formatEnergy, on, start, started } from "./live.js";
 import { follow, go, viewing } from "./timeline.js";
 
 /* global uPlot */
@@ -468,12 +468,15 @@ function goalText(data) {
   return describeChange({ goal: goal.name ?? `goal ${goal.id}`, change: data.change, motivation: goal.motivation });
 }
 
-/** The JSON of a response charts_prefetch.js asked for, or `path` asked again through
- * `api` when that failed (its errors are the ones to show). */
-async function prefetched(response, path) {
+/** The last MAX_TICKS ticks as columns (GET /api/history/window). The page's head
+ * preloads this URL (templates/charts.html), so the request is on its way while the
+ * scripts load; a fetch of the same URL with no header of its own takes that response.
+ * When it fails, the path is asked again through `api` (its errors are the ones shown). */
+async function historyWindow() {
+  const path = `/api/history/window?last=${MAX_TICKS}`;
   try {
-    const answer = await response;
-    if (answer.ok) return await answer.json();
+    const response = await fetch(path, { credentials: "same-origin" });
+    if (response.ok) return await response.json();
   } catch {
     // asked again below
   }
@@ -485,13 +488,9 @@ async function loadHistory() {
   loading = true;
   buffered = [];
   try {
-    const early = window.dbnChartsPrefetch;
-    window.dbnChartsPrefetch = null; // once: a restart reads the store again
-    const windowPath = `/api/history/window?last=${MAX_TICKS}`;
-    const [runner, window_] = early && early.last === MAX_TICKS
-      ? await Promise.all([prefetched(early.runner, "/api/runner"), prefetched(early.window, windowPath)])
-      : await Promise.all([api("/api/runner"), api(windowPath)]);
-    if (runner && runner.run_id !== undefined) runId = runner.run_id;
+    // The run's id comes with the stream's snapshot (which tells a reset); the window is
+    // the one request the charts wait for.
+    const window_ = await historyWindow();
     const count = window_.ticks.length;
     ticks = [...window_.ticks];
     lastTick = count ? ticks[count - 1] : null;
@@ -569,8 +568,11 @@ on("snapshot", (data) => {
   const otherRun = runner.run_id !== undefined && runId !== null && runner.run_id !== runId;
   const backwards = lastTick !== null && Number.isFinite(tick) && tick < lastTick;
   if (!loading && (otherRun || backwards)) {
+    if (runner.run_id !== undefined) runId = runner.run_id;
     restart();
     loadHistory();
+  } else if (runId === null && runner.run_id !== undefined) {
+    runId = runner.run_id;
   }
 });
 
@@ -582,5 +584,11 @@ function redrawViewed() {
 }
 follow({ show: redrawViewed, live: redrawViewed });
 
-loadHistory();
-start();
+// The stream opens, and the shared modules ask their first questions (live.js,
+// `atStartup`; templates/charts.html defers them), once the window is in: the stream's
+// first event, the snapshot, is the service's largest answer, and the window is what the
+// page waits for. Ticks stored meanwhile are read as a gap (fillGap).
+loadHistory().finally(() => {
+  started();
+  start();
+});

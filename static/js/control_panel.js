@@ -4,7 +4,7 @@
 // ticks left (cancel), and a form to force or forbid a behaviour for N ticks.
 // Names come from tags: always inserted as text.
 
-import { api, clear, element, on } from "./live.js";
+import { api, atStartup, clear, element, on } from "./live.js";
 
 const banner = document.getElementById("breakpoint-banner");
 const bannerText = document.getElementById("breakpoint-text");
@@ -269,9 +269,11 @@ document.getElementById("force-form").addEventListener("submit", (event) => {
 });
 document.getElementById("btn-forbid").addEventListener("click", () => forceOrForbid("forbid"));
 
-api("/api/runner").then((r) => {
-  if (r && typeof r.running === "boolean") running = r.running;
-  if (r && typeof r.tick === "number") runnerTick = r.tick;
-  refresh();
-}, () => refresh());
-refreshNames();
+atStartup(() => {
+  api("/api/runner").then((r) => {
+    if (r && typeof r.running === "boolean") running = r.running;
+    if (r && typeof r.tick === "number") runnerTick = r.tick;
+    refresh();
+  }, () => refresh());
+  refreshNames();
+});

@@ -3,7 +3,7 @@
 // Also on every page: the banner of goals waiting for approval, and, while the server
 // cannot be reached, every control disabled and the runner state shown as unknown.
 
-import { api, clear, element, on, onNextFrame, throttle } from "./live.js";
+import { PAINT_MS, api, atStartup, clear, element, on, paced } from "./live.js";
 
 const tickNumber = document.getElementById("tick-number");
 const runnerState = document.getElementById("runner-state");
@@ -120,9 +120,9 @@ document.getElementById("speed-form").addEventListener("submit", (event) => {
 
 on("snapshot", (data) => showRunner(data.runner));
 on("runner", (data) => showRunner(data));
-// The tick number changes up to 1 000 times a second: written at most every 200 ms, in
-// a frame (each write repaints the header).
-const showTickNumber = throttle(onNextFrame((tick) => { tickNumber.textContent = String(tick); }), 200);
+// The tick number changes up to 1 000 times a second: written on the page's paint clock
+// (every PAINT_MS, in the frame where the other live parts change; each write repaints).
+const showTickNumber = paced((tick) => { tickNumber.textContent = String(tick); }, PAINT_MS);
 on("tick", (data) => {
   if (typeof data.tick === "number") showTickNumber(data.tick);
 });
@@ -154,7 +154,7 @@ on("goal", (data) => {
   goalStatus.set(g.id, { name: g.name, status: g.status });
   showBanner();
 });
-api("/api/goals").then(keepGoals, () => {});
+atStartup(() => api("/api/goals").then(keepGoals, () => {}));
 
 // --- disconnected: controls off, state unknown --------------------------------------
 
@@ -184,4 +184,4 @@ window.addEventListener("dbn:live", (event) => {
   if (!offline && event.detail.state === "open") api("/api/runner").then(showRunner, () => {});
 });
 
-api("/api/runner").then(showRunner, report);
+atStartup(() => api("/api/runner").then(showRunner, report));

@@ -302,8 +302,12 @@ async function refreshLive() {
   liveBusy = false;
 }
 
+/** A refresh in LIVE_MS (at once when nothing is shown yet); none while the panel is off
+ * screen or the tab hidden (the observer and visibilitychange ask again), so ticks cost
+ * no timer each. */
 function liveSoon() {
-  if (liveTimer === null) liveTimer = window.setTimeout(refreshLive, current ? LIVE_MS : 0);
+  if (liveTimer !== null || !onScreen || document.hidden) return;
+  liveTimer = window.setTimeout(refreshLive, current ? LIVE_MS : 0);
 }
 
 on("tick", (data) => {
@@ -321,6 +325,9 @@ new IntersectionObserver((entries) => {
   onScreen = entries.some((e) => e.isIntersecting);
   if (onScreen) liveSoon();
 }).observe(section);
+document.addEventListener("visibilitychange", () => {
+  if (!document.hidden) liveSoon();
+});
 
 follow({
   show: showDecision,

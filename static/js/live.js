@@ -87,6 +87,32 @@ function open() {
   }
 }
 
+// A page whose first view waits for one large answer (the Charts page's history window)
+// says so with <body data-startup="deferred">: the shared modules' first questions to the
+// server (runner, goals, names, control) wait until the page calls `started()`, so that
+// answer does not share the busy server with a dozen others (issue 9, item 7). On every
+// other page `atStartup` runs its function at once.
+let startupQueue = document.body.dataset.startup === "deferred" ? [] : null;
+
+/** Run `fn` now, or once the page has drawn its first data (see above). */
+export function atStartup(fn) {
+  if (startupQueue) startupQueue.push(fn);
+  else fn();
+}
+
+/** The page's first data is drawn: run what waited for it. */
+export function started() {
+  const waiting = startupQueue || [];
+  startupQueue = null;
+  for (const fn of waiting) {
+    try {
+      fn();
+    } catch (err) {
+      console.error("dbn: start-up", err);
+    }
+  }
+}
+
 /** Open the stream once the page's modules have registered their handlers. */
 export function start() {
   if (source === null && retryTimer === null) open();
@@ -207,6 +233,35 @@ export function onNextFrame(fn) {
     });
   };
 }
+
+/** Call `fn` with the latest arguments at the next multiple of `ms` on the page's clock
+ * (performance.now()), in an animation frame; calls meanwhile only replace the arguments.
+ * Parts of a page paced with the same `ms` (or multiples of it) change in the same frame,
+ * so a live page repaints once per `ms` however many of them change. A repaint costs
+ * more than the change itself: Chromium copies every canvas of the page again (the
+ * graph's three, the charts'), measured with CDP tracing while live (issue 9, item 7).
+ * Nothing runs while the tab is hidden (no animation frame); the latest call runs when
+ * it is shown again. */
+export function paced(fn, ms) {
+  let scheduled = false;
+  let latest = null;
+  return (...args) => {
+    latest = args;
+    if (scheduled) return;
+    scheduled = true;
+    window.setTimeout(() => {
+      window.requestAnimationFrame(() => {
+        scheduled = false;
+        const call = latest;
+        latest = null;
+        fn(...call);
+      });
+    }, ms - (performance.now() % ms));
+  };
+}
+
+/** The interval on which live pages change their text and graphs (see `paced`). */
+export const PAINT_MS = 500;
 
 /** Format an energy for display. */
 export function formatEnergy(value) {

@@ -7,18 +7,23 @@
 // precondition of a behaviour) and the ranking relations come from the behaviours'
 // lists, not from the links active at a tick, so they change only with the structure;
 // the active links are drawn on top and follow the world state (the network is fetched
-// again, at most every LINKS_MS, when the true propositions change). The layout is
-// deterministic (nodes and relations sorted by id) and is run only when the set of nodes
-// changes; positions are kept in localStorage by that set, so a reload or a tick never
-// moves a node. Energies are updated in place, at most every ENERGY_MS, and a
-// node only when its shown label changes.
+// again when the true propositions change). The layout is deterministic (nodes and
+// relations sorted by id) and is run only when the set of nodes changes; positions are
+// kept in localStorage by that set, so a reload or a tick never moves a node.
+//
+// While live, ticks (up to 1 000 a second) only keep the latest one: at most every
+// LIVE_MS the links (when stale), energies and marks are applied together in one
+// animation frame and one cytoscape batch, so the graph is redrawn once per LIVE_MS, and
+// a node's data or classes are set only where they differ (each set restyles and redraws
+// it). Every redraw of the canvas costs a few milliseconds of the main thread, on every
+// page view at any tick rate (issue 9, item 7: ≤ 10 % of the main thread while live).
 //
 // Labels keep at least MIN_LABEL_PX on screen at any zoom (their model size grows as
 // the view zooms out). Search, filter by goal and focus on a behaviour's neighbours fade
 // or hide the rest. The table of nodes under the graph is its keyboard-reachable and
 // text form. Text from tags is drawn by cytoscape on the canvas or set as textContent.
 
-import { api, clear, element, formatEnergy, on, start, throttle } from "./live.js";
+import { PAINT_MS, api, clear, element, formatEnergy, on, paced, start, throttle } from "./live.js";
 import { follow, viewing } from "./timeline.js";
 
 /* global cytoscape */
@@ -36,9 +41,8 @@ const LINK_STYLE = {
 };
 const MIN_LABEL_PX = 12;
 const MIN_ZOOM = 0.5; // labels are scaled up as the view zooms out, down to this zoom (below, the enlarged label textures crash headless Chromium)
-const ENERGY_MS = 500;
+const LIVE_MS = 2 * PAINT_MS; // while live, the graph is redrawn at most once per this
 const TAGS_MS = 3000;
-const LINKS_MS = 1000;
 const STATE_MS = 1000;
 const STORE_KEY = "dbn.network.positions";
 const STORE_KEEP = 8;
@@ -87,6 +91,7 @@ let behaviours = new Map(); // name → behaviour from /api/behaviours
 let truths = new Set(); // true propositions (lower case) of the latest tick
 let matches = new Map(); // node id → its ontology matches ("Have Cup ≡ Have Mug"), GET /api/network
 let pendingEnergies = null;
+let networkVersion = 0; // counts the networks pushed by the service (structure, snapshot)
 let pastExecutable = null; // while a past tick is shown: its executable behaviours (timeline.js)
 const rows = new Map(); // node id → {tr, energy, state} of the node table
 
@@ -197,8 +202,8 @@ function markControl() {
   cy.batch(() => {
     cy.nodes('[kind = "behaviour"]').forEach((n) => {
       const badge = controlled.get(n.data("name"));
-      n.toggleClass("forced", badge?.what === "forced");
-      n.toggleClass("forbidden", badge?.what === "forbidden");
+      setClass(n, "forced", badge?.what === "forced");
+      setClass(n, "forbidden", badge?.what === "forbidden");
       const text = label(n.data("name"), "behaviour", n.data("energy"));
       if (n.data("label") !== text) n.data("label", text);
     });
@@ -315,7 +320,7 @@ function rankingLinks(all, nodes) {
 
 /** Replace the drawn network by `network` ({nodes, links}); lay it out again only when
  * its structure (the set of nodes and links) changed. */
-function showNetwork(network) {
+function showNetwork(network, { details = true } = {}) {
   if (!network) return;
   const wanted = new Map();
   for (const node of network.nodes || []) {
@@ -393,7 +398,7 @@ function showNetwork(network) {
   document.body.dataset.nodes = String(cy.nodes().length);
   document.body.dataset.layouts = String(Number(document.body.dataset.layouts || 0) + (changed ? 1 : 0));
   showEmpty();
-  if (inspected) showDetails(inspected);
+  if (details && inspected) showDetails(inspected);
 }
 
 /** Set on `element` only those fields of `data` whose value differs from its own. */
@@ -749,11 +754,14 @@ async function refreshTags() {
 }
 const refreshTagsSoon = throttle(refreshTags, TAGS_MS);
 
+// The list of true propositions changes as the robot moves: on the paint clock.
+const showPropositionsSoon = paced((state) => viewing() === null && showPropositions(state), PAINT_MS);
+
 async function refreshState() {
   if (viewing() !== null) return;
   try {
     const state = await api("/api/state");
-    if (viewing() === null) showPropositions(state);
+    if (viewing() === null) showPropositionsSoon(state);
   } catch (err) {
     console.error("dbn: state", err);
   }
@@ -786,6 +794,8 @@ function keepBehaviours(list) {
 cy.on("tap", 'node[kind = "behaviour"]', (event) => showDetails(event.target.data("name")));
 
 on("snapshot", (data) => {
+  networkVersion += 1;
+  pendingNetwork = null;
   keepBehaviours(data.behaviours);
   if (data.tick) keepTruths(data.tick.state);
   refreshState();
@@ -800,22 +810,31 @@ on("snapshot", (data) => {
 });
 // A new structure: the behaviours' lists first (they place the nodes), then the drawing.
 on("network", async (data) => {
+  networkVersion += 1;
+  pendingNetwork = null; // fetched before this structure: older
   await refreshBehaviours();
   if (viewing() === null) showNetwork(data);
   refreshTags();
 });
-const refreshLinksSoon = throttle(refreshNetwork, LINKS_MS);
 let truthKey = null;
+let linksStale = false;
+let pendingNetwork = null; // active links fetched since the last live frame
 
-// Ticks only update energies, the selected and executable marks, in place, at most
-// every ENERGY_MS with the latest tick: no layout, no rebuilt element.
-const showTick = throttle(() => {
+/** One live frame (on the page's paint clock, every LIVE_MS): the active links fetched
+ * since the last one, the latest tick's energies, the selected and executable marks and
+ * the details: one redraw of the graph per LIVE_MS whatever the tick rate, no layout, no
+ * rebuilt element. */
+function drawLive() {
+  if (viewing() !== null) return; // a past tick was chosen meanwhile
+  const network = pendingNetwork;
   const data = pendingEnergies;
+  pendingNetwork = null;
   pendingEnergies = null;
-  if (!data) return;
-  window.requestAnimationFrame(() => {
-    if (viewing() !== null) return; // a past tick was chosen meanwhile
-    keepTruths(data.state);
+  if (!network && !data) return;
+  if (data) keepTruths(data.state);
+  // Both in this frame, before cytoscape's next render: the graph is drawn once.
+  if (network) showNetwork(network, { details: false });
+  if (data) {
     showEnergies(data.energies);
     setSelected(data.selected);
     markExecutable();
@@ -823,12 +842,27 @@ const showTick = throttle(() => {
       contributions = data.contributions;
       contributionsFor = data.selected ?? null;
     }
-    if (inspected) showDetails(inspected);
     document.body.dataset.tick = String(data.tick);
-  });
-}, ENERGY_MS);
+  }
+  if (inspected) showDetails(inspected);
+}
+const drawLiveSoon = paced(drawLive, LIVE_MS);
 
-let linksStale = false;
+/** The active links again (GET /api/network), drawn in the next live frame; dropped when
+ * a newer network (a structure change, a snapshot) was drawn meanwhile. */
+async function fetchLinks() {
+  if (viewing() !== null || document.hidden) return;
+  const asked = networkVersion;
+  try {
+    const network = await api("/api/network");
+    if (viewing() !== null || asked !== networkVersion) return;
+    pendingNetwork = network;
+    drawLiveSoon();
+  } catch (err) {
+    console.error("dbn: network", err);
+  }
+}
+const fetchLinksSoon = throttle(fetchLinks, LIVE_MS);
 
 on("tick", (data) => {
   if (viewing() !== null) return; // a past tick is shown (timeline.js)
@@ -840,21 +874,21 @@ on("tick", (data) => {
   truthKey = key;
   // A hidden tab draws nothing and fetches nothing; it catches up when shown again.
   if (document.hidden) return;
-  showTick();
+  drawLiveSoon();
   refreshTagsSoon();
   refreshStateSoon();
   if (linksStale) {
     linksStale = false;
-    refreshLinksSoon();
+    fetchLinksSoon();
   }
 });
 document.addEventListener("visibilitychange", () => {
   if (document.hidden) return;
-  showTick();
+  drawLiveSoon();
   refreshState();
   if (linksStale) {
     linksStale = false;
-    refreshNetwork();
+    fetchLinks();
   }
 });
 

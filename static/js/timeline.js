@@ -14,11 +14,10 @@
 // most one request at a time and ends on the last tick chosen. A few records are kept
 // (step back and forth again costs nothing).
 
-import { ApiError, api, on } from "./live.js";
+import { ApiError, PAINT_MS, api, on, paced } from "./live.js";
 
 const STORE_KEY = "dbn.timeline.tick";
 const PLAY_MS = 300; // one tick per this many ms while playing
-const RANGE_MS = 500; // the live end of the slider follows the stream at most this often
 const CACHE_SIZE = 64;
 
 const root = document.getElementById("timeline");
@@ -45,7 +44,6 @@ let wanted = null; // the tick to fetch next
 let fetching = false;
 let playing = false;
 let playTimer = null;
-let rangeTimer = null;
 
 /** The tick the pages show, or null while live. */
 export function viewing() {
@@ -112,25 +110,37 @@ function keep() {
   }
 }
 
+/** Set `el[key]` (a property) only when it differs: writing an equal value still
+ * invalidates the element's style and paint, and the scrubber is refreshed while live. */
+function put(el, key, value) {
+  if (el[key] !== value) el[key] = value;
+}
+
+function putAttr(el, name, value) {
+  if (el.getAttribute(name) !== value) el.setAttribute(name, value);
+}
+
 function showControls() {
   const past = view !== null;
-  if (first !== null) slider.min = String(first);
-  if (latest !== null) slider.max = String(latest);
+  if (first !== null) putAttr(slider, "min", String(first));
+  if (latest !== null) putAttr(slider, "max", String(latest));
   const value = past ? view : latest;
-  if (value !== null) slider.value = String(value);
+  if (value !== null) put(slider, "value", String(value));
   const text = past ? `tick ${view} of ${latest ?? "?"}` : `live, tick ${latest ?? "–"}`;
-  slider.setAttribute("aria-valuetext", text);
-  position.textContent = past ? `tick ${view}` : "live";
-  liveButton.setAttribute("aria-pressed", String(!past));
-  liveButton.disabled = !past;
-  backButton.disabled = latest === null || (first !== null && (past ? view : latest) <= first);
-  forwardButton.disabled = !past;
-  playButton.textContent = playing ? "Pause replay" : "Play";
-  playButton.setAttribute("aria-pressed", String(playing));
-  banner.hidden = !past;
-  bannerTick.textContent = past ? String(view) : "";
-  document.body.dataset.viewTick = past ? String(view) : "";
-  root.dataset.mode = past ? "past" : "live";
+  putAttr(slider, "aria-valuetext", text);
+  put(position, "textContent", past ? `tick ${view}` : "live");
+  putAttr(liveButton, "aria-pressed", String(!past));
+  put(liveButton, "disabled", !past);
+  put(backButton, "disabled", latest === null || (first !== null && (past ? view : latest) <= first));
+  put(forwardButton, "disabled", !past);
+  put(playButton, "textContent", playing ? "Pause replay" : "Play");
+  putAttr(playButton, "aria-pressed", String(playing));
+  put(banner, "hidden", !past);
+  put(bannerTick, "textContent", past ? String(view) : "");
+  const viewTick = past ? String(view) : "";
+  if (document.body.dataset.viewTick !== viewTick) document.body.dataset.viewTick = viewTick;
+  const mode = past ? "past" : "live";
+  if (root.dataset.mode !== mode) root.dataset.mode = mode;
 }
 
 function say(text) {
@@ -245,13 +255,8 @@ async function loadRange() {
   showControls();
 }
 
-function followStream() {
-  if (rangeTimer !== null) return;
-  rangeTimer = window.setTimeout(() => {
-    rangeTimer = null;
-    showControls();
-  }, RANGE_MS);
-}
+// The live end of the slider follows the stream on the page's paint clock.
+const followStream = paced(() => showControls(), PAINT_MS);
 
 on("tick", (data) => {
   const tick = Number(data.tick);

@@ -124,7 +124,9 @@ def test_network_when_the_kitchen_is_learned_then_layered_layout_stays_put_acros
     strict=False,
     raises=PlaywrightError,
     reason="headless Chromium's renderer sometimes crashes ('Target crashed') on the "
-    "enlarged label textures when zoomed out (2 of 4 clean-clone runs); the cause is open",
+    "enlarged label textures when zoomed out: 2 of 4 clean-clone runs before; in issue 9's "
+    "third pass it passed alone 3 of 3 times and crashed once in the whole browser run; "
+    "the cause is open",
 )
 def test_network_when_zoomed_out_then_labels_keep_a_readable_size(
     live_server: Any, open_page: Any, scenarios: Any

@@ -21,10 +21,11 @@ from __future__ import annotations
 
 import csv
 import io
-import json
+import operator
 from collections.abc import Iterator, Sequence
 from typing import Annotated, Any
 
+import orjson
 from fastapi import APIRouter, Query, Request, Response
 from fastapi.responses import StreamingResponse
 
@@ -107,27 +108,49 @@ def get_history(
 
 def history_window(rows: Sequence[Any]) -> dict[str, Any]:
     """Ticks as columns: ``energies[name][i]`` is the energy of `name` at ``ticks[i]``
-    (null when it was not in the network), ``selected[i]`` an index into ``names`` or null."""
+    (null when it was not in the network), ``selected[i]`` an index into ``names`` or null.
+
+    Names are in order of first appearance (behaviours' energies, then the selected one,
+    tick by tick). Consecutive ticks mostly share one set of behaviours, so a tick's names
+    are looked at only when its set differs from the tick before's, and the columns are
+    the transpose of one itemgetter row per tick: the Charts page waits for this (issue 9,
+    item 7).
+    """
     names: dict[str, int] = {}
-    for row in rows:
-        for name in row.energies:
-            names.setdefault(name, len(names))
-        if row.selected is not None:
-            names.setdefault(row.selected, len(names))
-    energies: dict[str, list[float | None]] = {name: [None] * len(rows) for name in names}
-    for i, row in enumerate(rows):
-        for name, value in row.energies.items():
-            energies[name][i] = value
+    energies = [row.energies for row in rows]
+    last_keys: Any = None
+    for row, values in zip(rows, energies, strict=True):
+        keys = values.keys()
+        if keys != last_keys:
+            for name in keys:
+                names.setdefault(name, len(names))
+            last_keys = keys
+        if row.selected is not None and row.selected not in names:
+            names[row.selected] = len(names)
+    order = list(names)
+    table: list[tuple[float | None, ...]] = []
+    if order:
+        # One C-level look-up of every name per tick; a tick missing one of them (its
+        # behaviour was not in the network then) gets None there.
+        every = operator.itemgetter(*order, *order[:1])  # a tuple even for one name
+        for values in energies:
+            try:
+                table.append(every(values))
+            except KeyError:
+                table.append(tuple(values.get(name) for name in order))
+    columns: dict[str, list[float | None]] = {}
+    for name, column in zip(order, zip(*table, strict=False), strict=False):
+        if column.count(None) != len(column):
+            columns[name] = list(column)
     return {
         "ticks": [row.tick for row in rows],
         "names": list(names),
         "selected": [None if row.selected is None else names[row.selected] for row in rows],
-        "energies": {
-            name: column for name, column in energies.items() if any(v is not None for v in column)
-        },
+        "energies": columns,
         "goal_changes": [
             {**change, "tick": change.get("tick", row.tick)}
             for row in rows
+            if row.goal_changes
             for change in row.goal_changes
         ],
     }
@@ -147,13 +170,13 @@ def get_history_window(
 
     Encoded here rather than through the response model (which stays the documented
     shape): checking and converting 100 000 energies again took as long as reading them,
-    on the request the Charts page waits for (issue 9, item 7).
+    on the request the Charts page waits for (issue 9, item 7); orjson writes the same
+    JSON as ``json.dumps`` (shortest float repr) in a tenth of the time.
     """
     last = min(last, service.settings.history.page_limit)
     rows = repository.last_tick_columns(session, run_id=run_id, count=last)
     window = history_window(rows)
-    body = json.dumps(window, ensure_ascii=False, allow_nan=False, separators=(",", ":"))
-    return Response(body, media_type="application/json")
+    return Response(orjson.dumps(window), media_type="application/json")
 
 
 def _cell(value: str | None) -> str:
