@@ -768,12 +768,24 @@ async function refreshState() {
 }
 const refreshStateSoon = throttle(refreshState, STATE_MS);
 
+let behavioursRequest = null; // the latest GET /api/behaviours
+
+/** The behaviours' lists again. Answers may come back in another order than asked: only
+ * the latest request's answer is kept, and every caller resumes once it is. */
 async function refreshBehaviours() {
-  try {
-    keepBehaviours(await api("/api/behaviours"));
-    markExecutable();
-  } catch (err) {
-    console.error("dbn: behaviours", err);
+  behavioursRequest = api("/api/behaviours");
+  for (;;) {
+    const request = behavioursRequest;
+    try {
+      const list = await request;
+      if (request !== behavioursRequest) continue; // asked again meanwhile: wait for that
+      keepBehaviours(list);
+      markExecutable();
+    } catch (err) {
+      if (request !== behavioursRequest) continue;
+      console.error("dbn: behaviours", err);
+    }
+    return;
   }
 }
 
@@ -809,10 +821,15 @@ on("snapshot", (data) => {
   refreshTags();
 });
 // A new structure: the behaviours' lists first (they place the nodes), then the drawing.
+// Two structures pushed close together may have their behaviours' lists answered in the
+// other order: only the latest structure is drawn (an older one drawn last would leave
+// behaviours on the graph that have left the network).
 on("network", async (data) => {
   networkVersion += 1;
+  const version = networkVersion;
   pendingNetwork = null; // fetched before this structure: older
   await refreshBehaviours();
+  if (version !== networkVersion) return; // a newer structure (or snapshot) came meanwhile
   if (viewing() === null) showNetwork(data);
   refreshTags();
 });

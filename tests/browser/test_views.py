@@ -8,6 +8,7 @@ One test runs the thesis' scenario `dbn-cake` (§5.1.3) until the robot discover
 from __future__ import annotations
 
 import re
+from decimal import ROUND_HALF_UP, Decimal
 from pathlib import Path
 from typing import Any
 
@@ -32,6 +33,11 @@ def wait_body_above(page: Page, key: str, value: int) -> None:
     page.wait_for_function(
         f"(v) => Number(document.body.dataset.{key} || -1) > v", arg=value, timeout=20_000
     )
+
+
+def to_fixed_2(value: float) -> str:
+    """`value.toFixed(2)` as JavaScript writes it (halves of the exact value go up)."""
+    return str(Decimal(value).quantize(Decimal("0.01"), rounding=ROUND_HALF_UP))
 
 
 def graph_names(page: Page, selector: str) -> list[str]:
@@ -103,8 +109,15 @@ def test_gui_when_dbn_cake_runs_then_bake_cake_is_discovered_and_every_page_show
 def test_network_page_when_the_robot_learns_then_the_graph_grows_and_follows_each_tick(
     live_server: Any, open_page: Any, scenarios: Any, screenshot_dir: Path
 ) -> None:
-    server = live_server(scenarios.kitchen(world_map=scenarios.HALL), tick_rate=10)
-    server.api("POST", "/api/runner/pause")  # before the kitchen is found
+    # The run starts paused and is stepped through the API, so each state the page must
+    # show is held until it does: in the hall the robot reads the kitchen's tag at tick 15
+    # and bakes by tick 17, when Go to Kitchen leaves the network again (a page that
+    # waited on wall time could look after that).
+    server = live_server(
+        scenarios.kitchen(world_map=scenarios.HALL),
+        tick_rate=10,
+        env={"DBN_START_RUNNING": "false"},
+    )
     assert [g["name"] for g in server.api("GET", "/api/goals")] == ["Explore"]
     page = open_page(server.url + "/network")
     page.wait_for_function("() => window.dbnGraph.getElementById('behaviour:Explore').nonempty()")
@@ -120,28 +133,39 @@ def test_network_page_when_the_robot_learns_then_the_graph_grows_and_follows_eac
     )
     assert environment_style == "dotted"
 
-    # Energies and the selected behaviour follow the ticks.
-    server.api("POST", "/api/runner/resume")
-    wait_body_above(page, "tick", 0)
-    tick = body_number(page, "tick")
-    wait_body_above(page, "tick", tick)
-    # The heading and the graph's mark are read together, in one task of the page, once
-    # both have caught up with the same tick (a tick may land between two separate reads).
-    page.wait_for_function(
-        "() => { const s = document.getElementById('network-selected').textContent;"
-        " const marked = window.dbnGraph.nodes('.selected').map((n) => n.data('name'));"
-        " return marked.length === 1 && marked[0] === s; }",
-        timeout=15_000,
-    )
+    # Energies and the selected behaviour follow each tick: the heading, the graph's mark
+    # and Explore's label show the tick just stepped (read together, in one task).
+    def shows_tick(tick: dict[str, Any]) -> None:
+        energy = tick["energies"]["Explore"]
+        page.wait_for_function(
+            "([tick, selected, label]) => {"
+            " const s = document.getElementById('network-selected').textContent;"
+            " const marked = window.dbnGraph.nodes('.selected').map((n) => n.data('name'));"
+            " const node = window.dbnGraph.getElementById('behaviour:Explore');"
+            " return document.body.dataset.tick === String(tick) && s === (selected ?? 'none')"
+            " && marked.length === (selected === null ? 0 : 1)"
+            " && (selected === null || marked[0] === selected)"
+            " && node.data('label') === label; }",
+            arg=[tick["tick"], tick["selected"], f"Explore\n{to_fixed_2(energy)}"],
+        )
+
+    for _ in range(3):
+        shows_tick(server.api("POST", "/api/runner/step")["tick"])
     label = page.evaluate("() => window.dbnGraph.getElementById('behaviour:Explore').data('label')")
     assert label.startswith("Explore\n")
 
-    # The kitchen's tag adds its goal and behaviours to the drawing, live.
+    # The kitchen's tag adds its goal and behaviours to the drawing, live (no reload).
+    for _ in range(100):
+        tick = server.api("POST", "/api/runner/step")["tick"]
+        if server.goal("Bake Cake") is not None:
+            break
+    bake = server.goal("Bake Cake")
+    assert bake is not None and bake["status"] == "active", bake
     page.wait_for_function(
-        "() => window.dbnGraph.getElementById('behaviour:Go to Kitchen').nonempty()",
-        timeout=DISCOVERY_TIMEOUT_MS,
+        "() => ['behaviour:Go to Kitchen', 'behaviour:Heat Oven', 'behaviour:Bake',"
+        " 'goal:Bake Cake'].every((id) => window.dbnGraph.getElementById(id).nonempty())"
     )
-    server.api("POST", "/api/runner/pause")
+    shows_tick(tick)
     network = server.api("GET", "/api/network")
     # Drawn: the network's nodes and every precondition of its behaviours (the layout
     # keeps a place for each, true or not).
@@ -151,6 +175,17 @@ def test_network_page_when_the_robot_learns_then_the_graph_grows_and_follows_eac
             drawn |= {("proposition", p) for p in b["preconditions"]}
     expect(page.locator("#node-count")).to_have_text(str(len(drawn)))
     expect(page.locator("#link-count")).to_have_text(str(len(network["links"])))
+
+    # Running at the tick rate, the page keeps up: a later tick, heading and mark agreeing.
+    server.api("POST", "/api/runner/resume")
+    wait_body_above(page, "tick", tick["tick"] + 2)
+    page.wait_for_function(
+        "() => { const s = document.getElementById('network-selected').textContent;"
+        " const marked = window.dbnGraph.nodes('.selected').map((n) => n.data('name'));"
+        " return marked.length === 1 && marked[0] === s; }",
+        timeout=15_000,
+    )
+    server.api("POST", "/api/runner/pause")
 
     click_node(page, "behaviour:Explore")
     expect(page.locator("#details-name")).to_have_text("Explore")
@@ -171,8 +206,7 @@ def test_network_page_when_the_robot_learns_then_the_graph_grows_and_follows_eac
         )
         if selected and selected != "none":
             break
-        server.api("POST", "/api/runner/step")
-        page.wait_for_timeout(500)
+        shows_tick(server.api("POST", "/api/runner/step")["tick"])
     assert selected and selected != "none"
     click_node(page, f"behaviour:{selected}")
     expect(page.locator("#details-name")).to_have_text(selected)
