@@ -584,11 +584,23 @@ function redrawViewed() {
 }
 follow({ show: redrawViewed, live: redrawViewed });
 
+/** Resolves after `n` animation frames, or after `ms` (a hidden tab has no frames). */
+function frames(n, ms = 1000) {
+  return new Promise((resolve) => {
+    window.setTimeout(resolve, ms);
+    const next = () => (n-- <= 0 ? resolve() : window.requestAnimationFrame(next));
+    next();
+  });
+}
+
 // The stream opens, and the shared modules ask their first questions (live.js,
-// `atStartup`; templates/charts.html defers them), once the window is in: the stream's
-// first event, the snapshot, is the service's largest answer, and the window is what the
-// page waits for. Ticks stored meanwhile are read as a gap (fillGap).
-loadHistory().finally(() => {
-  started();
-  start();
-});
+// `atStartup`; templates/charts.html defers them), once the window is drawn (the frames
+// of redraw(): both charts): the stream's first event, the snapshot, is the service's
+// largest answer, and its handlers and the others' answers would otherwise run before
+// the frame that paints the charts. Ticks stored meanwhile are read as a gap (fillGap).
+loadHistory()
+  .finally(() => frames(3))
+  .finally(() => {
+    started();
+    start();
+  });

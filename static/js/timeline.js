@@ -14,7 +14,7 @@
 // most one request at a time and ends on the last tick chosen. A few records are kept
 // (step back and forth again costs nothing).
 
-import { ApiError, PAINT_MS, api, on, paced } from "./live.js";
+import { ApiError, PAINT_MS, api, atStartup, on, paced } from "./live.js";
 
 const STORE_KEY = "dbn.timeline.tick";
 const PLAY_MS = 300; // one tick per this many ms while playing
@@ -326,15 +326,18 @@ if (startAt !== null) {
 }
 keep();
 showControls();
-loadRange().then(() => {
-  if (view !== null) {
-    const t = clamp(view);
-    if (t !== view && t !== null) {
-      view = t;
-      wanted = t;
-      keep();
-      showControls();
+// The range is asked for with the page's other first questions (live.js, `atStartup`).
+atStartup(() =>
+  loadRange().then(() => {
+    if (view !== null) {
+      const t = clamp(view);
+      if (t !== view && t !== null) {
+        view = t;
+        wanted = t;
+        keep();
+        showControls();
+      }
+      pump();
     }
-    pump();
-  }
-});
+  }),
+);
