@@ -50,7 +50,15 @@ def test_every_page_when_checked_by_axe_then_no_violation_and_no_sideways_scroll
 def test_canvases_and_graph_when_drawn_then_they_have_text_alternatives(
     live_server: Any, open_page: Any, scenarios: Any
 ) -> None:
-    server = live_server(scenarios.kitchen(world_map=scenarios.HALL), tick_rate=10)
+    # Stepped, not running: the hall is explored within about 40 ticks, and once every
+    # goal is done the network is empty (the page says so) and has no node to list.
+    server = live_server(
+        scenarios.kitchen(world_map=scenarios.HALL),
+        tick_rate=10,
+        env={"DBN_START_RUNNING": "false"},
+    )
+    for _ in range(5):
+        server.api("POST", "/api/runner/step")
     charts = open_page(server.url + "/charts")
     for box in ("#energy-chart", "#selected-chart"):
         expect(charts.locator(box)).to_have_attribute("role", "img")
