@@ -1,8 +1,9 @@
 """Browser benchmark of the GUI's live pages (issue 9, item 7), in real headless Chromium.
 
-Starts `dbn serve` on 127.0.0.1 (a temporary SQLite file, scenario `dbn-cake`), lets the
-run reach `--window` ticks at full speed, then sets `--rate` ticks per second and
-measures, in Playwright-driven Chromium (Debian's /usr/bin/chromium):
+Starts `dbn serve` on 127.0.0.1 (a temporary SQLite file, scenario `dbn-cake-thesis`, or
+``DBN_BENCH_SCENARIO``), lets the run reach `--window` ticks at full speed, then sets
+`--rate` ticks per second and measures, in Playwright-driven Chromium (Debian's
+/usr/bin/chromium):
 
 - Charts page: time from navigation start until the whole window is drawn (the first
   animation frame after the page sets ``body[data-history-loaded]`` and
@@ -21,6 +22,10 @@ Each measurement is repeated `--repeats` times, interleaved, and the median prin
 (or when this process dies), every wait has a timeout.
 
     .venv/bin/python -m benchmarks.bench_gui [--rate 100] [--window 3000] [--seconds 8]
+        [--repeats 3] [--json]
+
+The server is the one of the interpreter running this (its installed `app`): run with
+another checkout's interpreter, it measures that checkout's server and pages.
 """
 
 from __future__ import annotations
