@@ -248,6 +248,15 @@ def snapshot_before(session: Session, *, run_id: int, tick: int) -> SnapshotRow 
     return session.scalars(query).first()
 
 
+def next_snapshot_tick(session: Session, *, run_id: int, after: int) -> int | None:
+    """The tick of the oldest kept snapshot of the run taken after tick `after`."""
+    query = select(func.min(SnapshotRow.tick)).where(
+        SnapshotRow.run_id == run_id, SnapshotRow.tick > after
+    )
+    found = session.scalar(query)
+    return None if found is None else int(found)
+
+
 def prune_snapshots(session: Session, *, run_id: int, before: int) -> None:
     """Delete the kept snapshots no longer needed to rebuild ticks from `before` on
     (every one older than the newest taken at or before it)."""

@@ -28,6 +28,8 @@ from app.web.decisions import STRUCTURE_KINDS, capture, compact, expand
 from app.web.recorder import recording, with_overrides
 
 if TYPE_CHECKING:
+    from sqlalchemy.orm import Session
+
     from app.web.deps import ServiceState
     from app.web.runner import AgentLike
 
@@ -94,6 +96,10 @@ def agent_before(service: ServiceState, run_id: int, tick: int) -> Rebuilt:
 
 def iterations_of(service: ServiceState, run_id: int, tick: int) -> dict[str, Any]:
     """Tick `tick` of the run decided again, iteration by iteration up to the selection."""
+    with service.sessions() as session:
+        if repository.get_run(session, run_id=run_id) is not None:
+            if repository.get_tick(session, run_id=run_id, tick=tick) is None:
+                raise NotRebuildableError(not_made(service, session, run_id, tick))
     rebuilt = agent_before(service, run_id, tick)
     if hasattr(rebuilt.agent, "record_steps"):
         setattr(rebuilt.agent, "record_steps", True)  # noqa: B010 (not in AgentLike)
@@ -121,6 +127,19 @@ def iterations_of(service: ServiceState, run_id: int, tick: int) -> dict[str, An
         },
         "matches_stored": (stored == decision["selected"]) if known else None,
     }
+
+
+def not_made(service: ServiceState, session: Session, run_id: int, tick: int) -> str:
+    """Why the run has no row of `tick`: it failed (and why, when this process saw it),
+    or it is not stored."""
+    oldest, newest = repository.tick_range(session, run_id=run_id)
+    reason = service.runner.failure(run_id, tick)
+    if reason is not None:
+        return f"tick {tick} of run {run_id} failed ({reason}): it has no decision record"
+    stored = "none yet" if oldest is None else f"{oldest} to {newest}"
+    gap = oldest is not None and newest is not None and oldest < tick < newest
+    why = "; it failed or was not written" if gap else ""
+    return f"tick {tick} is not stored in run {run_id} (stored: {stored}){why}"
 
 
 class ReplayDivergedError(NotRebuildableError):
@@ -179,8 +198,10 @@ def replayed_record(service: ServiceState, run_id: int, tick: int) -> dict[str, 
 
 def _replay_records(service: ServiceState, run_id: int, tick: int) -> dict[str, Any]:
     """Replay run `run_id` from the newest kept snapshot before `tick` to the end of that
-    snapshot's span (or the newest stored tick), recording every tick, and keep each
-    tick's record; returns the one of `tick`.
+    snapshot's span (``snapshot_every`` ticks, the next kept snapshot or the newest stored
+    tick), recording every tick, and keep each tick's record; returns the one of `tick`.
+    Ending at the next kept snapshot matters after a failed tick: the snapshot the next
+    tick kept holds what the failed one changed, which a replay from before cannot make.
 
     As `agent_before`: each logged command is applied after the tick it followed, so a
     tick's record is taken before the commands that followed it, as the run took it. Each
@@ -200,6 +221,9 @@ def _replay_records(service: ServiceState, run_id: int, tick: int) -> dict[str, 
                 f"recompute the record of tick {tick} from"
             )
         last = max(tick, base.tick + service.settings.snapshot_every)
+        following = repository.next_snapshot_tick(session, run_id=run_id, after=base.tick)
+        if following is not None:
+            last = max(tick, min(last, following))  # from there on the next one answers
         rows = {
             row.tick: (row.selected, row.x, row.y, row.energies)
             for row in repository.ticks_after(

@@ -5,10 +5,11 @@ What is written:
 
 - `record_tick`: one tick (history row, tags read, the goals and behaviours it taught)
   and, every `snapshot_every` ticks, the agent's snapshot (which empties the command
-  journal and prunes the history to `history.ticks_kept`);
+  journal and prunes the history to `history.ticks_kept`); the first tick made after a
+  failed one keeps the agent's snapshot from before it (`TickRecord.resumed`);
 - `record_command`: a goal command, journalled (``commands``) together with the goal's
   new row, before the command is acknowledged;
-- `record_snapshot`: the agent's snapshot alone (at shutdown, after a failed tick);
+- `record_snapshot`: the agent's snapshot alone (at shutdown, `Runner.checkpoint`);
 - `open_run` / `new_run`: continue the newest run or start one.
 
 The agent is deterministic from its snapshot: continuing a run restores the snapshot
@@ -81,6 +82,10 @@ class TickRecord:
     behaviours: list[repository.BehaviourRecord] | None = None
     """Every behaviour, when the tick learned one."""
     snapshot: dict[str, Any] | None = None
+    resumed: dict[str, Any] | None = None
+    """The agent's snapshot from before this tick, taken when the tick before it failed:
+    kept (as the snapshot of tick − 1) so that replays of this tick and the next start
+    from the state the failed tick left, which no replay can reach."""
     network: dict[str, Any] | None = None
     """The network view, when its structure changed (published, not stored)."""
     decision: DecisionCapture | None = None
@@ -496,6 +501,8 @@ class Recorder:
         """Write one tick; with a snapshot, empty the journal and prune the history."""
         result, run_id, tick = record.result, record.run_id, record.tick
         written = TickWritten(record)
+        if record.resumed is not None:
+            repository.save_snapshot(session, run_id=run_id, tick=tick - 1, snapshot=record.resumed)
         row = repository.tick_values(
             run_id=run_id,
             tick=tick,

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import asyncio
 import logging
-from collections import deque
+from collections import OrderedDict, deque
 from collections.abc import Callable
 from datetime import UTC, datetime
 from typing import Any, Protocol
@@ -56,6 +56,9 @@ MAX_TICKS_WRITING = 8
 """Ticks the loop runs ahead of the store: while the recorder writes them, the next ticks
 are computed (their records are then committed together); events are published only
 for written ticks."""
+
+FAILURES_KEPT = 256
+"""Failed ticks whose reason `Runner.failure` remembers."""
 
 
 class TickResultLike(Protocol):
@@ -204,6 +207,11 @@ class Runner:
         self._since_snapshot = 0
         self.snapshot_due = False
         """Take a snapshot at the next tick (a write failed: the store is behind)."""
+        self.resume_due = False
+        """A tick failed since the last one made: keep the agent's snapshot from before the
+        next tick (`TickRecord.resumed`), which replays of the ticks after it start from."""
+        self.failures: OrderedDict[tuple[int, int], str] = OrderedDict()
+        """Why ticks failed, by (run, tick), the newest `FAILURES_KEPT` (not stored)."""
         self._writing: deque[asyncio.Future[bool]] = deque()
         """The ticks being written, oldest first (each done once written and published)."""
         self._wake = asyncio.Event()
@@ -290,6 +298,7 @@ class Runner:
         self._last_tick = None
         self._since_snapshot = 0
         self.snapshot_due = False
+        self.resume_due = False
 
     async def _loop(self) -> None:
         """Tick on a fixed schedule, one tick every ``1 / tick_rate`` seconds: a late tick
@@ -363,7 +372,7 @@ class Runner:
             except Exception as error:
                 logger.exception("tick failed (run %d after tick %d)", run_id, self.agent_tick)
                 self.record_error(f"{type(error).__name__}: {error}")
-                self.snapshot_due = True  # a failed tick may have changed the agent
+                self._failed(run_id, f"{type(error).__name__}: {error}")
                 return None
             finished: asyncio.Future[bool] = asyncio.get_running_loop().create_future()
             self.recorder.tick(record).add_done_callback(
@@ -396,6 +405,19 @@ class Runner:
         finally:
             finished.set_result(True)
 
+    def _failed(self, run_id: int, reason: str) -> None:
+        """Remember why the tick failed; the next tick keeps the snapshot before it (a
+        failed tick may have changed the agent, and a replay cannot go through it)."""
+        self.resume_due = True
+        tick = int(getattr(self.agent, "tick_count", self.agent_tick + 1))
+        self.failures[(run_id, tick)] = reason
+        while len(self.failures) > FAILURES_KEPT:
+            self.failures.popitem(last=False)
+
+    def failure(self, run_id: int, tick: int) -> str | None:
+        """Why tick `tick` of run `run_id` failed, if this process saw it fail."""
+        return self.failures.get((run_id, tick))
+
     async def _room_to_write(self) -> None:
         """Wait until fewer than `MAX_TICKS_WRITING` ticks are being written."""
         while True:
@@ -418,9 +440,11 @@ class Runner:
         GIL hand-overs held the lock longer and halved the tick rate with 30 PATCHing
         clients."""
         agent = self.agent
+        resumed = agent.snapshot() if self.resume_due else None
         outcome = agent.tick()
         result = plain_json(outcome.as_dict())
         self.agent_tick = int(result["tick"])
+        self.resume_due = False
         if result.get("breakpoints"):
             self.running = False  # a breakpoint fired: no tick after this one (app.web.control)
         learned = result.get("learned") or {}
@@ -440,6 +464,7 @@ class Runner:
                 behaviour_records(agent.behaviours()) if learned.get("behaviours") else None
             ),
             snapshot=snapshot,
+            resumed=resumed,
             network=jsonable(agent.network()) if result.get("network_changed") else None,
             decision=capture_decision(agent, outcome),
         )

@@ -25,7 +25,13 @@ from app.store import repository
 from app.store.models import Run
 from app.web.decisions import expand
 from app.web.deps import RunnerDep, ServiceDep, ServiceState, SessionDep
-from app.web.past import NotRebuildableError, ReplayDivergedError, iterations_of, replayed_record
+from app.web.past import (
+    NotRebuildableError,
+    ReplayDivergedError,
+    iterations_of,
+    not_made,
+    replayed_record,
+)
 
 router = APIRouter(prefix="/api", tags=["ticks"])
 
@@ -52,6 +58,8 @@ def stored_tick(
     (404 when it cannot be, 409 when the replay does not make the stored tick)."""
     row = repository.get_tick(session, run_id=run.id, tick=tick)
     if row is None:
+        if service is not None:
+            raise HTTPException(404, not_made(service, session, run.id, tick))
         oldest, newest = repository.tick_range(session, run_id=run.id)
         stored = "none yet" if oldest is None else f"{oldest} to {newest}"
         raise HTTPException(404, f"tick {tick} is not stored in run {run.id} (stored: {stored})")
