@@ -32,7 +32,7 @@ from collections import OrderedDict
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
-from itertools import chain, count, repeat
+from itertools import chain, compress, count, repeat
 from operator import attrgetter, is_, itemgetter
 from typing import Any
 
@@ -466,10 +466,10 @@ class ActiveState:
     """Per proposition: 1 true, d partly true, 0 false (None without graded observations)."""
 
     def executable_names(self) -> frozenset[str]:
-        chosen = np.flatnonzero(self.executable).tolist()
-        if len(chosen) < 2:
-            return frozenset(self.pool.names[i] for i in chosen)
-        return frozenset(itemgetter(*chosen)(self.pool.names))
+        """The names the executable mask picks, by its bytes (0 or 1 each): a third of
+        the time of `flatnonzero` and a gather of names, measured after a python-row
+        decision had evicted the caches (README, "fourth pass")."""
+        return frozenset(compress(self.pool.names, self.executable.tobytes()))
 
 
 def _factor(mode: Division, weight: float, m: Ints) -> Floats:
@@ -539,6 +539,18 @@ class _Static:
 
 
 def _static(pool: LinkPool, params: Parameters, options: MaesOptions) -> _Static:
+    last = pool.memo.get("static.last")
+    if last is not None and last[0] is params and last[1] is options:
+        # the same frozen objects as the last decision: no key to hash (an engine
+        # passes the same parameters and options every decision)
+        same: _Static = last[2]
+        return same
+    result = _static_for(pool, params, options)
+    pool.memo["static.last"] = (params, options, result)
+    return result
+
+
+def _static_for(pool: LinkPool, params: Parameters, options: MaesOptions) -> _Static:
     rule = options.rule
     key = (
         "static",
@@ -627,6 +639,22 @@ def _goal_rows(
 ) -> _GoalRows:
     """The pool's `_GoalRows` for these goals, kept while the goals are equal."""
     given = tuple(goals.values())
+    last = pool.memo.get("goals.last")
+    if last is not None and last[0] is params and last[1] is options and last[2] == given:
+        same: _GoalRows = last[3]  # as in `_static`: no key to hash
+        return same
+    rows = _goal_rows_for(pool, given, goals, params, options)
+    pool.memo["goals.last"] = (params, options, given, rows)
+    return rows
+
+
+def _goal_rows_for(
+    pool: LinkPool,
+    given: tuple[Goal, ...],
+    goals: Mapping[str, Goal],
+    params: Parameters,
+    options: MaesOptions,
+) -> _GoalRows:
     key = ("goals", options.rule.goal, options.rule.by_n, params.gamma, params.delta)
     cached = pool.memo.get(key)
     if cached is not None and cached[0] == given:
