@@ -760,20 +760,16 @@ def _make_plan(
     # (an unmet entry has no true row), from y when y is executable
     np.logical_and(pred_on, active.executable[pool.predecessor.target], out=spread_on[split:])
     conflict_on = truth[con.prop]
-    if params.gamma == 0 and (spread_on.any() or conflict_on.any()):
-        check_gamma(params)
-    if static.spread is not None and static.conflictor is not None:
-        s_coef, c_coef = static.spread, static.conflictor
-    else:
-        s_coef, c_coef = _with_goal_counts(
-            pool,
-            params,
-            options,
-            goal_rows=goal_rows,
-            truth=truth,
-            spread_on=spread_on,
-            successor=static.successor,
-        )
+    s_coef, c_coef = _link_coefficients(
+        pool,
+        params,
+        options,
+        static=static,
+        goal_rows=goal_rows,
+        truth=truth,
+        spread_on=spread_on,
+        conflict_on=conflict_on,
+    )
     if live is not None and by_n:  # (OR-2): N = t(e)·N(X) (+1 for x, "all")
         base = _conflictor_fan(pool, options)
         fan = con.fan
@@ -803,6 +799,35 @@ def _make_plan(
     )
 
 
+def _link_coefficients(
+    pool: LinkPool,
+    params: Parameters,
+    options: MaesOptions,
+    *,
+    static: _Static,
+    goal_rows: _GoalRows,
+    truth: Bools,
+    spread_on: Bools,
+    conflict_on: Bools,
+) -> tuple[Floats, Floats]:
+    """The spreading and conflictor coefficients of this state's rows: the behaviour set's
+    own (`_static`) or, under `goal_division`, those with this state's G (`_with_goal_counts`);
+    γ = 0 is refused once a link is active (`check_gamma`)."""
+    if params.gamma == 0 and (spread_on.any() or conflict_on.any()):
+        check_gamma(params)
+    if static.spread is not None and static.conflictor is not None:
+        return static.spread, static.conflictor
+    return _with_goal_counts(
+        pool,
+        params,
+        options,
+        goal_rows=goal_rows,
+        truth=truth,
+        spread_on=spread_on,
+        successor=static.successor,
+    )
+
+
 def _plain_plan(
     active: ActiveState, goals: Mapping[str, Goal], params: Parameters, options: MaesOptions
 ) -> ArrayPlan:
@@ -827,20 +852,16 @@ def _plain_plan(
     pred_on = spread_on[:split]
     np.logical_not(probed[rows + conflicts :], out=pred_on)
     np.logical_and(pred_on, active.executable.take(pool.predecessor.target), out=spread_on[split:])
-    if params.gamma == 0 and (spread_on.any() or conflict_on.any()):
-        check_gamma(params)
-    if static.spread is not None and static.conflictor is not None:
-        s_coef, c_coef = static.spread, static.conflictor
-    else:
-        s_coef, c_coef = _with_goal_counts(
-            pool,
-            params,
-            options,
-            goal_rows=goal_rows,
-            truth=truth,
-            spread_on=spread_on,
-            successor=static.successor,
-        )
+    s_coef, c_coef = _link_coefficients(
+        pool,
+        params,
+        options,
+        static=static,
+        goal_rows=goal_rows,
+        truth=truth,
+        spread_on=spread_on,
+        conflict_on=conflict_on,
+    )
     pairs = len(pool.pair_source)
     pair_coefficient = _sums(pool.conflict_pair, c_coef * conflict_on, pairs)
     pair_active = np.zeros(pairs + 1, np.bool_)  # the last: "no reverse pair"
