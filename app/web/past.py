@@ -23,7 +23,7 @@ from app.scenarios.loader import load_scenario
 from app.scenarios.schema import ScenarioSpec
 from app.store import repository
 from app.store.db import json_text
-from app.store.models import Run
+from app.store.models import Run, SnapshotRow
 from app.web.decisions import STRUCTURE_KINDS, capture, compact, expand
 from app.web.recorder import recording, with_overrides
 
@@ -56,24 +56,36 @@ def run_spec(run: Run) -> ScenarioSpec:
     return with_overrides(load_scenario(run.scenario), run.overrides)
 
 
-def agent_before(service: ServiceState, run_id: int, tick: int) -> Rebuilt:
-    """The agent of run `run_id` just before it made `tick` (module docstring)."""
+def _run(session: Session, run_id: int, tick: int) -> Run:
+    """The run whose `tick` is asked for, or `NotRebuildableError` saying why not."""
     if tick < 1:
         raise NotRebuildableError("ticks are numbered from 1")
+    run = repository.get_run(session, run_id=run_id)
+    if run is None:
+        raise NotRebuildableError(f"no run {run_id}")
+    return run
+
+
+def _base(session: Session, run_id: int, tick: int, purpose: str) -> SnapshotRow:
+    """The newest kept snapshot of run `run_id` at or before tick − 1, from which `tick`
+    is made again for `purpose`."""
+    base = repository.snapshot_before(session, run_id=run_id, tick=tick - 1)
+    if base is None:
+        raise NotRebuildableError(
+            f"no snapshot of run {run_id} at or before tick {tick - 1} is kept to {purpose} from"
+        )
+    return base
+
+
+def agent_before(service: ServiceState, run_id: int, tick: int) -> Rebuilt:
+    """The agent of run `run_id` just before it made `tick` (module docstring)."""
     with service.sessions() as session:
-        run = repository.get_run(session, run_id=run_id)
-        if run is None:
-            raise NotRebuildableError(f"no run {run_id}")
+        run = _run(session, run_id, tick)
         _oldest, newest = repository.tick_range(session, run_id=run_id)
         if newest is None or tick > newest:
             made = "no tick yet" if newest is None else f"ticks up to {newest}"
             raise NotRebuildableError(f"tick {tick} is not stored in run {run_id} ({made})")
-        base = repository.snapshot_before(session, run_id=run_id, tick=tick - 1)
-        if base is None:
-            raise NotRebuildableError(
-                f"no snapshot of run {run_id} at or before tick {tick - 1} is kept to "
-                f"rebuild tick {tick} from"
-            )
+        base = _base(session, run_id, tick, f"rebuild tick {tick}")
         commands = repository.command_log(session, run_id=run_id, after_id=base.commands_through)
         snapshot, start = copy.deepcopy(base.snapshot), base.tick
         session.expunge(run)
@@ -208,18 +220,9 @@ def _replay_records(service: ServiceState, run_id: int, tick: int) -> dict[str, 
     replayed tick is checked against its row (selected behaviour, position); the record
     is that of the store's answer: `decisions.compact` and the structures through JSON and
     back, with the row's energies (`decisions.expand`)."""
-    if tick < 1:
-        raise NotRebuildableError("ticks are numbered from 1")
     with service.sessions() as session:
-        run = repository.get_run(session, run_id=run_id)
-        if run is None:
-            raise NotRebuildableError(f"no run {run_id}")
-        base = repository.snapshot_before(session, run_id=run_id, tick=tick - 1)
-        if base is None:
-            raise NotRebuildableError(
-                f"no snapshot of run {run_id} at or before tick {tick - 1} is kept to "
-                f"recompute the record of tick {tick} from"
-            )
+        run = _run(session, run_id, tick)
+        base = _base(session, run_id, tick, f"recompute the record of tick {tick}")
         last = max(tick, base.tick + service.settings.snapshot_every)
         following = repository.next_snapshot_tick(session, run_id=run_id, after=base.tick)
         if following is not None:
