@@ -6,9 +6,6 @@ tick answers 404 saying that it failed and why."""
 
 from __future__ import annotations
 
-import shutil
-from collections.abc import AsyncIterator
-from contextlib import asynccontextmanager
 from pathlib import Path
 from typing import Any
 
@@ -16,12 +13,11 @@ import httpx
 import pytest
 
 from app.scenarios.schema import ScenarioSpec
-from app.settings import Settings
 from app.store import repository
-from app.web.app import create_app
 from app.web.deps import ServiceState
 from app.web.runner import AgentLike, DefaultAgentFactory
 from tests.web.real import steps
+from tests.web.test_replayed_records import service_and_client, settings_for
 
 pytestmark = pytest.mark.anyio
 
@@ -53,30 +49,6 @@ def failing(agent: AgentLike) -> AgentLike:
     return agent
 
 
-@asynccontextmanager
-async def service_and_client(
-    settings: Settings,
-) -> AsyncIterator[tuple[ServiceState, httpx.AsyncClient]]:
-    app = create_app(settings, agents=FailingAgents())
-    async with app.router.lifespan_context(app):
-        transport = httpx.ASGITransport(app=app)
-        async with httpx.AsyncClient(transport=transport, base_url="http://127.0.0.1") as client:
-            yield app.state.service, client
-
-
-def settings_for(folder: Path, template: Path, name: str, store: bool) -> Settings:
-    path = folder / f"{name}.db"
-    shutil.copyfile(template, path)
-    return Settings(
-        database_url=f"sqlite:///{path}",
-        scenario="dbn-cake",
-        seed=0,
-        start_running=False,
-        snapshot_every=20,
-        history={"store_records": store},
-    )
-
-
 async def play(client: httpx.AsyncClient) -> None:
     """70 steps (70 ticks, 3 of them failed), a motivation change right after the first
     failed tick."""
@@ -96,8 +68,8 @@ async def test_records_after_failed_ticks_when_replayed_then_equal_the_stored_on
     tmp_path: Path, migrated_template: Path
 ) -> None:
     answers: dict[int, Any] = {}
-    stored_settings = settings_for(tmp_path, migrated_template, "stored", True)
-    async with service_and_client(stored_settings) as (service, client):
+    stored_settings = settings_for(tmp_path, migrated_template, "stored", "dbn-cake", True)
+    async with service_and_client(stored_settings, FailingAgents()) as (service, client):
         await play(client)
         made = await stored_ticks(service)
         assert made == [t for t in range(1, 70 + 1) if t not in FAILING]
@@ -105,8 +77,8 @@ async def test_records_after_failed_ticks_when_replayed_then_equal_the_stored_on
             response = await client.get(f"/api/ticks/{tick}")
             assert response.status_code == 200, response.text
             answers[tick] = response.json()
-    replayed_settings = settings_for(tmp_path, migrated_template, "replayed", False)
-    async with service_and_client(replayed_settings) as (service, client):
+    replayed_settings = settings_for(tmp_path, migrated_template, "replayed", "dbn-cake", False)
+    async with service_and_client(replayed_settings, FailingAgents()) as (service, client):
         await play(client)
         assert await stored_ticks(service) == made
         health = (await client.get("/healthz")).json()

@@ -22,6 +22,7 @@ from app.store.models import TickRow
 from app.web.app import create_app
 from app.web.deps import ServiceState
 from app.web.past import replayed_record
+from app.web.runner import AgentFactory
 from tests.web.real import steps
 
 pytestmark = pytest.mark.anyio
@@ -29,9 +30,9 @@ pytestmark = pytest.mark.anyio
 
 @asynccontextmanager
 async def service_and_client(
-    settings: Settings,
+    settings: Settings, agents: AgentFactory | None = None
 ) -> AsyncIterator[tuple[ServiceState, httpx.AsyncClient]]:
-    app = create_app(settings)
+    app = create_app(settings, agents=agents)
     async with app.router.lifespan_context(app):
         transport = httpx.ASGITransport(app=app)
         async with httpx.AsyncClient(transport=transport, base_url="http://127.0.0.1") as client:
