@@ -19,7 +19,11 @@ at least F/2 of them (a behaviour serving it was selected: effort without progre
 tick whose behaviour serves k goals taking part counts 1/k for each, so walking to the box
 that three goals need is no one goal's failure) becomes `failed`, with a reason; a goal
 that only waits for its turn never fails (two goals tried by turns in long walks, as in
-the alternation Go to Charger ↔ Go to Postbox, each get about half the ticks). A
+the alternation Go to Charger ↔ Go to Postbox, each get about half the ticks). A tick in
+which the robot selects nothing at all is no goal's turn: it counts 1 for every goal
+taking part that did not progress, so a goal no known behaviour can reach (d = ∞, say
+its tool is nowhere in the explored world) fails after F idle ticks instead of holding an
+idle robot for ever. A
 behaviour whose action fails `ACTION_RETRIES` times in a row is **suspended**: it leaves
 the network for W · 2^(j−1) ticks after its j-th suspension, so another known behaviour
 that makes what it makes gets its turn (a jammed lock, and a crowbar); where there is no
@@ -77,7 +81,9 @@ class GoalProgress:
     """The tick it last progressed (or started taking part)."""
     effort: float = 0.0
     """Ticks since `last` in which a behaviour serving it was selected, each shared
-    equally among the goals taking part that the behaviour serves."""
+    equally among the goals taking part that the behaviour serves, plus the idle ones."""
+    idle: int = 0
+    """Ticks since `last` in which the robot selected nothing."""
     knowledge: tuple[int, int] = (0, 0)
     unknown: int | None = None
     failures: int = 0
@@ -90,6 +96,7 @@ class GoalProgress:
             "best": None if self.best == INF else self.best,
             "last": self.last,
             "effort": self.effort,
+            "idle": self.idle,
             "knowledge": list(self.knowledge),
             "unknown": self.unknown,
             "failures": self.failures,
@@ -105,6 +112,7 @@ class GoalProgress:
             best=INF if best is None else float(best),
             last=int(data["last"]),
             effort=float(data["effort"]),
+            idle=int(data.get("idle", 0)),
             knowledge=(int(know[0]), int(know[1])),
             unknown=None if data["unknown"] is None else int(data["unknown"]),
             failures=int(data["failures"]),
@@ -211,7 +219,7 @@ class ProgressTracker:
                     retry.append((view.name, f"back-off of {p.retry_at - p.last} ticks over"))
                 continue
             if not view.takes_part:
-                p.last, p.effort, p.best = tick, 0.0, view.distance
+                p.last, p.effort, p.idle, p.best = tick, 0.0, 0, view.distance
                 p.unknown = unknown
                 continue
             moved = learned or view.distance < p.best
@@ -224,8 +232,11 @@ class ProgressTracker:
                 p.best = view.distance
             if moved:
                 progressed.append(view.name)
-                p.last, p.effort = tick, 0.0
-            elif selected is not None and selected in view.serving:
+                p.last, p.effort, p.idle = tick, 0.0, 0
+            elif selected is None:
+                p.effort += 1.0
+                p.idle += 1
+            elif selected in view.serving:
                 p.effort += 1 / sharing
             if failed_action is not None and failed_action in view.serving:
                 fail.append(
@@ -240,11 +251,9 @@ class ProgressTracker:
                 and 2 * p.effort >= self.failure_window
             ):
                 d = "no chain of known behaviours" if view.distance == INF else f"{view.distance:g}"
+                idled = f", the robot idle in {p.idle} of them" if p.idle else ""
                 fail.append(
-                    (
-                        view.name,
-                        f"no progress for {tick - p.last} ticks (distance {d})",
-                    )
+                    (view.name, f"no progress for {tick - p.last} ticks (distance {d}{idled})")
                 )
         for name, _reason in fail:
             p = self.goals[name]
@@ -255,7 +264,7 @@ class ProgressTracker:
         for name, _why in retry:
             p = self.goals[name]
             # the record restarts from where the goal is now: being retried is no progress
-            p.last, p.effort, p.best, p.retry_at = tick, 0.0, distances[name], None
+            p.last, p.effort, p.idle, p.best, p.retry_at = tick, 0.0, 0, distances[name], None
         for b in [b for b, until in self.suspended.items() if tick + 1 >= until]:
             del self.suspended[b]
         return Verdict(tuple(progressed), tuple(fail), tuple(retry), suspend)

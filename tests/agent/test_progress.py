@@ -232,3 +232,37 @@ def test_stuck_window_when_corridor_then_twice_its_length_at_least_minimum() -> 
     # floor: (1,1)..(5,1) then (5,2), (5,3): the longest shortest path is 4 + 2 = 6
     assert longest_path_estimate(parsed.grid, parsed.robot) == 6
     assert stuck_window(parsed.grid, parsed.robot) == 20  # max(20, 2 · 6)
+
+
+def test_tracker_when_robot_idles_and_goal_unreachable_then_fails_after_f_ticks_saying_so() -> None:
+    tracker = ProgressTracker(6)
+    failed: list[tuple[int, str]] = []
+    for tick in range(1, 20):
+        verdict = tracker.update(
+            tick, [view(INF)], selected=None, action_failed=False, message="", unknown=0
+        )
+        failed.extend((tick, reason) for _name, reason in verdict.fail)
+        if failed:
+            break
+    # first seen at tick 1 (learned: its record starts there); idle ticks 2..7 count 1
+    # each, so at tick 1 + F = 7 it has 6 ticks without progress and effort 6 ≥ F/2
+    assert failed == [
+        (
+            7,
+            "no progress for 6 ticks (distance no chain of known behaviours, the robot idle in 6 of them)",
+        )
+    ]
+
+
+def test_tracker_when_idle_ticks_interleave_with_progress_then_no_failure() -> None:
+    tracker = ProgressTracker(4)
+    for tick in range(1, 30):
+        verdict = tracker.update(
+            tick,
+            [view(30 - tick // 2)],  # a new record at every even tick
+            selected=None if tick % 2 else "Go to Charger",
+            action_failed=False,
+            message="",
+            unknown=0,
+        )
+        assert not verdict.fail
