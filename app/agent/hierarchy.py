@@ -54,6 +54,7 @@ from __future__ import annotations
 import random
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from itertools import chain
 from typing import Any, Literal
 
 from app.agent.commitment import Intention, committed_behaviours
@@ -67,6 +68,7 @@ from app.agent.tags import TagBehaviour
 from app.engine.links import build_links
 from app.engine.model import Behaviour, Goal, WorldState, normalise
 from app.engine.network import BehaviourNetwork, Decision, Parameters
+from app.engine.selection import choose, committed_energy
 from app.engine.vocabulary import GoalStatus
 from app.scenarios.build import behaviour_from_spec
 from app.scenarios.schema import BehaviourSpec
@@ -589,20 +591,21 @@ def advances(behaviour: Behaviour, state: WorldState) -> bool:
 def fallback(decision: Decision, blocked: set[str], order: Sequence[str]) -> str | None:
     """The decision's selection, or, when it is blocked (or nothing reached θ), the most
     activated executable behaviour that is not blocked (commitment bonus included; ties go
-    to the earlier in `order`); None when there is none."""
+    to a committed one, then the earlier in `order`, as in `selection.select`); None when
+    there is none."""
     if decision.selected is not None and decision.selected not in blocked:
         return decision.selected
-    best: str | None = None
-    best_energy = float("-inf")
-    for name in order:
-        if name not in decision.executable or name in blocked:
-            continue
-        energy = decision.energies.get(name, 0.0)
-        if name in decision.committed:
-            energy += decision.bonus
-        if energy > best_energy + 1e-9:
-            best, best_energy = name, energy
-    return best
+    committed = [n for n in order if n in decision.committed]
+    return choose(
+        (
+            (name, committed_energy(decision.energies.get(name, 0.0), decision.bonus))
+            if name in decision.committed
+            else (name, decision.energies.get(name, 0.0))
+            for name in chain(committed, (n for n in order if n not in decision.committed))
+            if name in decision.executable and name not in blocked
+        ),
+        float("-inf"),
+    )
 
 
 def with_fallback(decision: Decision, selected: str | None) -> Decision:

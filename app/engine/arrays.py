@@ -1108,16 +1108,25 @@ def candidates(
     bonus: float,
     tolerance: float,
 ) -> list[tuple[str, float]]:
-    """(name, energy + any bonus) of the executable behaviours at or above the threshold,
-    in declaration order: what `selection.select` scans, found by array arithmetic."""
+    """(name, ã) of the executable behaviours at or above the threshold: the committed
+    ones first (ã = max(a, 0) + bonus), then the others, each in declaration order; what
+    `selection.select` scans, found by array arithmetic."""
     pool = active.pool
     energy = activation_array(pool, activation)
+    names = pool.names
+    first: list[tuple[str, float]] = []
     if bonus and committed:
         energy = energy.copy()
-        energy[[pool.position[name] for name in committed]] += bonus
+        lifted = np.array([pool.position[name] for name in committed], np.intp)
+        lifted.sort()
+        energy[lifted] = np.maximum(energy[lifted], 0.0) + bonus
+        keep = active.executable[lifted] & (energy[lifted] + tolerance >= threshold)
+        first = [(names[i], float(energy[i])) for i in lifted[keep].tolist()]
+        energy[lifted] = -np.inf  # scanned first, above (a tie goes to them)
     chosen = np.flatnonzero(active.executable & (energy + tolerance >= threshold))
-    names = pool.names
-    return [(names[i], e) for i, e in zip(chosen.tolist(), energy[chosen].tolist(), strict=True)]
+    return first + [
+        (names[i], e) for i, e in zip(chosen.tolist(), energy[chosen].tolist(), strict=True)
+    ]
 
 
 def largest_executable(active: ActiveState, activation: Mapping[str, float]) -> float:

@@ -42,7 +42,7 @@ from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass
 from enum import StrEnum
 
-from app.engine.selection import TIE_TOLERANCE, choose
+from app.engine.selection import TIE_TOLERANCE, choose, committed_energy
 from app.engine.vocabulary import LinkType
 
 PART_NAMES: tuple[str, ...] = (
@@ -210,7 +210,9 @@ def decision_record(
             name=name,
             energy=float(energies.get(name, 0.0)),
             executable=name in executable,
-            bonus=bonus if bonus and name in committed else 0.0,
+            bonus=_lift(float(energies.get(name, 0.0)), bonus)
+            if bonus and name in committed
+            else 0.0,
             parts=account(name, start, trace),
         )
         for name in order
@@ -250,6 +252,11 @@ def decision_record(
         behaviours=behaviours,
         steps=steps,
     )
+
+
+def _lift(energy: float, bonus: float) -> float:
+    """A committed behaviour's bonus as it competed: ã(b) − a(b) = bonus + max(−a(b), 0)."""
+    return committed_energy(energy, bonus) - energy
 
 
 def _runner_up(

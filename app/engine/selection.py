@@ -10,17 +10,28 @@ motivation to goals / behaviours that the agent is currently performing", and §
 the behaviours the caller names as *committed* (the agent's current intention, chosen
 by `app.agent`) compete with a bonus for selection only,
 
-    ã(b) = a(b) + κ · max_{x executable} |a(x)|   for committed b,   ã(x) = a(x) otherwise,
+    ã(b) = max(a(b), 0) + κ · max_{x executable} |a(x)|   for committed b,
+    ã(x) = a(x) otherwise,
 
-and the threshold is compared with ã. The bonus is relative to the network's own energy
-scale, so κ means the same whatever the parameters: with κ ≥ 1 a committed behaviour with
-a(b) ≥ 0 is kept against any competitor, with κ < 1 a competitor that leads it by more
-than κ times the largest energy still takes over. Activation itself is not changed.
+and the threshold is compared with ã; a committed behaviour scans first, so a tie with a
+competitor goes to it. The bonus is relative to the network's own energy scale, so κ
+means the same whatever the parameters: with κ ≥ 1 a committed behaviour is kept against
+any competitor, with κ < 1 a competitor that leads it by more than κ times the largest
+energy still takes over. Activation itself is not changed.
+
+Why the floor at 0: the behaviour committed to after a walk is the step the walk was for
+(Pick up X after Go to X), and Maes' conflictor links inhibit exactly that step, since
+it deletes what its siblings need (Hand Empty: the Go to of every other object, the very
+walk just finished). Without the floor the step arrives with a(b) < 0, the bonus falls
+short, another walk wins, and the robot shuttles between two objects for ever (measured:
+a fence to sand and then paint, packets with dbn-cake's block, 6 of 20 seeds succeeded;
+`tests/worlds/fence-sand-paint.json`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Collection, Iterable, Mapping
+from itertools import chain
 
 from app.engine.view import NetworkView
 from app.engine.vocabulary import ResetPolicy
@@ -56,14 +67,27 @@ def select(
     ones (forbidden by a person, `app.agent.control`) do not compete.
     """
     executable, get = view.executable, activation.get
+    lifted = [
+        (name, committed_energy(get(name, 0.0), bonus))
+        for name in view.order
+        if bonus and name in committed and name in executable and name not in banned
+    ]
     return choose(
-        (
-            (name, get(name, 0.0) + (bonus if bonus and name in committed else 0.0))
-            for name in view.order
-            if name in executable and name not in banned
+        chain(
+            lifted,
+            (
+                (name, get(name, 0.0))
+                for name in view.order
+                if name in executable and name not in banned and not (bonus and name in committed)
+            ),
         ),
         threshold,
     )
+
+
+def committed_energy(energy: float, bonus: float) -> float:
+    """ã(b) = max(a(b), 0) + bonus of a committed behaviour (module docstring)."""
+    return max(energy, 0.0) + bonus
 
 
 def choose(competitors: Iterable[tuple[str, float]], threshold: float) -> str | None:

@@ -9,7 +9,8 @@ runner's lock and the store keeps it compactly:
 
 - per tick (``ticks.record``, one JSON column of the row the tick writes anyway): the
   numbers of the decision (selected, runner-up, margin, reason, threshold, iterations,
-  committed, bonus, executable behaviours, every behaviour's non-zero parts by index),
+  committed, executable behaviours, every behaviour's non-zero commitment bonus and
+  non-zero parts by index; version 1 kept one bonus for all the committed),
   the robot's position, path and held object, and the ids of the structures in force;
   the energies are the row's own ``energies``;
 - structures (``structures``), written only when they change: ``network`` (nodes
@@ -38,7 +39,7 @@ from typing import Any
 from app.engine.record import PART_NAMES
 
 STRUCTURE_KINDS = ("network", "goals")
-RECORD_VERSION = 1
+RECORD_VERSION = 2
 
 
 @dataclasses.dataclass(frozen=True)
@@ -90,7 +91,6 @@ def compact(capture: DecisionCapture, refs: Mapping[str, int]) -> dict[str, Any]
     decision = capture.decision
     behaviours = decision["behaviours"]
     index = {b["name"]: i for i, b in enumerate(behaviours)}
-    bonus = next((b["bonus"] for b in behaviours if b["bonus"]), 0.0)
     return {
         "v": RECORD_VERSION,
         "names": [b["name"] for b in behaviours],
@@ -101,8 +101,7 @@ def compact(capture: DecisionCapture, refs: Mapping[str, int]) -> dict[str, Any]
         "threshold": decision["threshold"],
         "iterations": decision["iterations"],
         "executable": [i for i, b in enumerate(behaviours) if b["executable"]],
-        "bonus": bonus,
-        "bonused": [i for i, b in enumerate(behaviours) if b["bonus"]],
+        "bonuses": [[i, b["bonus"]] for i, b in enumerate(behaviours) if b["bonus"]],
         "committed": [index[n] for n in capture.committed if n in index],
         "parts": [
             [[k, value] for k, value in enumerate(b["parts"].values()) if value] for b in behaviours
@@ -127,7 +126,10 @@ def expand(
     """A stored tick in the API's shape (module docstring); `structures`: kind → data."""
     names: list[str] = record["names"]
     executable = set(record["executable"])
-    bonused = set(record["bonused"])
+    if "bonuses" in record:
+        bonuses = {int(i): float(value) for i, value in record["bonuses"]}
+    else:  # version 1: one bonus for every committed behaviour
+        bonuses = dict.fromkeys(record["bonused"], float(record["bonus"]))
     behaviours = []
     for i, name in enumerate(names):
         parts = dict.fromkeys(PART_NAMES, 0.0)
@@ -138,7 +140,7 @@ def expand(
                 "name": name,
                 "energy": float(energies.get(name, 0.0)),
                 "executable": i in executable,
-                "bonus": record["bonus"] if i in bonused else 0.0,
+                "bonus": bonuses.get(i, 0.0),
                 "parts": parts,
             }
         )

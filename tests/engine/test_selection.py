@@ -10,7 +10,7 @@ from typing import Any
 
 import pytest
 
-from app.engine.model import Behaviour, WorldState
+from app.engine.model import Behaviour, Goal, WorldState
 from app.engine.network import BehaviourNetwork, NetworkView, Parameters, SpreadStep
 from app.engine.selection import apply_reset, commitment_bonus, select
 from app.engine.vocabulary import ResetPolicy
@@ -189,3 +189,47 @@ def test_select_when_committed_with_bonus_then_it_competes_with_the_bonus() -> N
     v = view("A B", ["A", "B"])
     assert select(v, {"A": 35.0, "B": 50.0}, 45.0, committed=["A"], bonus=20.0) == "A"
     assert select(v, {"A": 35.0, "B": 60.0}, 45.0, committed=["A"], bonus=20.0) == "B"
+
+
+def test_select_when_committed_energy_negative_then_it_competes_from_zero() -> None:
+    # B: 27.4; committed A: a = −2.4, so ã = max(−2.4, 0) + 27.4 · κ(1) = 27.4: a tie with B,
+    # which goes to the committed A although B is declared first
+    v = view("B A", ["A", "B"])
+    activation = {"A": -2.4, "B": 27.4}
+    bonus = commitment_bonus(v, activation, ["A"], 1.0)
+    assert bonus == 27.4
+    assert select(v, activation, 10.0, committed=["A"], bonus=bonus) == "A"
+    # κ = 0.5: ã(A) = 0 + 13.7 < 27.4, B still takes over
+    assert select(v, activation, 10.0, committed=["A"], bonus=13.7) == "B"
+    # without the floor A would have had −2.4 + 27.4 = 25.0 and lost; below θ it is out
+    assert select(v, activation, 30.0, committed=["A"], bonus=bonus) is None
+
+
+@pytest.mark.parametrize("backend", ["numpy", "python"])
+def test_decide_when_committed_inhibited_then_selected_and_record_bonus_is_what_lifted_it(
+    backend: str,
+) -> None:
+    # Pick up X needs Hand Empty, which it deletes: Go to Y (which needs Hand Empty too)
+    # takes energy from it through the conflictor link, so it arrives below 0 when committed
+    go_y = Behaviour("Go to Y", ["Y Found", "Hand Empty"], ["Near Y"])
+    pick = Behaviour("Pick up X", ["Near X", "Hand Empty"], ["Have X"], ["Hand Empty"])
+    use = Behaviour("Use X", ["Have X", "Near Y"], ["Done"])
+    net = BehaviourNetwork(
+        [go_y, pick, use],
+        [Goal("G", "Done", 1.0)],
+        options={"commitment": 1.0, "backend": backend},
+        params=Parameters(theta=5.0),
+    )
+    state = WorldState(["Y Found", "Hand Empty", "Near X"])
+    net.activation = {"Go to Y": 20.0, "Pick up X": -30.0}  # carried over from earlier ticks
+    decision = net.decide(state, committed=["Pick up X"], record=True)
+    energies = decision.energies
+    assert energies["Pick up X"] < 0 < energies["Go to Y"]
+    assert decision.selected == "Pick up X"
+    assert decision.record is not None
+    [lifted] = [b for b in decision.record.behaviours if b.bonus]
+    assert lifted.name == "Pick up X"
+    # what it competed with: max(a, 0) + κ · max|a| over the executable = max|a|
+    largest = max(abs(energies["Go to Y"]), abs(energies["Pick up X"]))
+    assert lifted.energy + lifted.bonus == pytest.approx(largest)
+    assert decision.record.reason.value == "commitment"
