@@ -118,7 +118,12 @@ class SymbolicModel:
         `Unexplored`, a pseudo-step **learn p** for every proposition p that a known
         behaviour needs, no known behaviour adds and the senses do not decide: a tag not
         read yet may teach how to make it true (`settle` takes out those the robot has
-        seen true: one a tag stated, that a known step deletes and none restores). With
+        seen true: one a tag stated, that a known step deletes and none restores). A learn
+        step needs the hand empty: the way a tag teaches is unknown, and in these worlds
+        it mostly carries something (water in a jug), so holding a thing whose use waits
+        for p, with no known way to put it down, is a dead end (an onion picked up before
+        the soup has water: measured 8 of 20 seeds cooked without this, 20 of 20 with it,
+        `tests/worlds/soup-chain.json`). With
         `imagine`, a thing the robot has never sensed but a known behaviour needs in the
         hand (`Have Stamp`, or a `use` of `Stamp`) is an imagined object: it may be found
         while unexplored and takes the one hand like any other (learning `Have Stamp`
@@ -229,9 +234,10 @@ class SymbolicModel:
                         FIND_COST,
                     )
                 )
-            out.extend(
-                (LEARN + p, state | {p}, FIND_COST) for p in self.learnable if p not in state
-            )
+            if _HAND_EMPTY in state:
+                out.extend(
+                    (LEARN + p, state | {p}, FIND_COST) for p in self.learnable if p not in state
+                )
         return out
 
     def apply(self, step: Step, state: Keys) -> Keys | None:
