@@ -9,7 +9,11 @@ and object cells are never entered.
 `Move to Unexplored` (the thesis' explore behaviour) heads for the closest *frontier*:
 a remembered floor cell from which some unexplored cell would be sensed. Standing on a
 frontier senses all its unexplored cells, so exploring ends; the map counts as explored
-when no frontier is reachable.
+when no frontier is reachable. When the robot senses farther than it reads tags
+(`sense_radius` > `tag_radius`), an object seen whose tag was never in reading range is
+unexplored too: its tag may teach goals, so exploring also heads for the closest cell
+within `tag_radius` of it (without this, a robot that sees the whole room from its door
+called the map explored and never learned what the objects in it were for).
 """
 
 from __future__ import annotations
@@ -25,15 +29,21 @@ _DIGITS = bytes.maketrans(bytes(range(10)), b"0123456789")
 class RobotMemory:
     """What the robot knows of the world: the memory map and the objects it has seen."""
 
-    def __init__(self, width: int, height: int, sense_radius: int = 1) -> None:
+    def __init__(
+        self, width: int, height: int, sense_radius: int = 1, tag_radius: int | None = None
+    ) -> None:
         self.width = width
         self.height = height
         self.sense_radius = sense_radius
+        self.tag_radius = tag_radius
+        """None: every object seen counts as read (its tag was in range when it was seen)."""
+        self.unread: set[str] = set()
+        """Objects seen whose tag was never in reading range (module docstring)."""
         self.terrain = [bytearray(width) for _ in range(height)]
         self.objects: dict[str, Cell] = {}
         """Object id → the cell it was last seen on (objects taken or used are forgotten)."""
         self.unknown = width * height
-        self._frontier: tuple[tuple[Cell, int, frozenset[Cell]], list[Cell] | None] | None = None
+        self._frontier: tuple[tuple[object, ...], list[Cell] | None] | None = None
         """`path_to_frontier`'s last (key, answer)."""
         self._unexplored_sums: tuple[int, list[list[int]]] | None = None
         """(`unknown` it was made at, 2-D prefix sums of unexplored cells), for `is_frontier`."""
@@ -71,13 +81,20 @@ class RobotMemory:
                     self.floor.add(cell)
             self.terrain[y][x] = value
             if obj is not None and self.objects.get(obj) != cell:
+                if obj not in self.objects and self.tag_radius is not None:
+                    self.unread.add(obj)
                 self.objects[obj] = cell
                 seen.append(obj)
         return seen
 
+    def tags_in_range(self, objects: Iterable[str]) -> None:
+        """These objects' tags are in reading range now: they are unread no more."""
+        self.unread.difference_update(objects)
+
     def forget(self, obj: str) -> None:
         """The object left the floor (picked up or used up): its cell is floor again."""
         self.objects.pop(obj, None)
+        self.unread.discard(obj)
 
     def place(self, obj: str, cell: Cell) -> None:
         """The robot itself put an object on a cell, so it knows where it is."""
@@ -154,11 +171,20 @@ class RobotMemory:
         Its key is complete: sensed cells only ever get more, so the number of unknown
         cells tells the terrain, and the objects' cells tell what is blocked.
         """
-        if self.unknown == 0:
+        if self.unknown == 0 and not self.unread:
             return None
-        key = (start, self.unknown, frozenset(self.objects.values()))
+        key = (start, self.unknown, frozenset(self.objects.values()), frozenset(self.unread))
         if self._frontier is None or self._frontier[0] != key:
-            self._frontier = (key, bfs_path(start, self.is_frontier, self.passable()))
+            goal = self.is_frontier
+            if self.unread and self.tag_radius is not None:
+                radius, unread = self.tag_radius, [self.objects[o] for o in self.unread]
+
+                def goal(cell: Cell) -> bool:
+                    return self.is_frontier(cell) or any(
+                        max(abs(cell[0] - x), abs(cell[1] - y)) <= radius for x, y in unread
+                    )
+
+            self._frontier = (key, bfs_path(start, goal, self.passable()))
         path = self._frontier[1]
         return list(path) if path is not None else None
 
@@ -207,12 +233,16 @@ class RobotMemory:
         return {
             "terrain": self._terrain_rows(),
             "objects": {k: list(v) for k, v in self.objects.items()},
+            "unread": sorted(self.unread),
         }
 
     @classmethod
-    def from_data(cls, data: Mapping[str, Any], sense_radius: int) -> RobotMemory:
+    def from_data(
+        cls, data: Mapping[str, Any], sense_radius: int, tag_radius: int | None = None
+    ) -> RobotMemory:
         rows: list[str] = list(data["terrain"])
-        memory = cls(len(rows[0]), len(rows), sense_radius)
+        memory = cls(len(rows[0]), len(rows), sense_radius, tag_radius)
+        memory.unread = set(data.get("unread", ()))
         memory.terrain = [bytearray(int(c) for c in row) for row in rows]
         memory.unknown = sum(row.count(Legend.UNEXPLORED) for row in memory.terrain)
         memory.floor = {

@@ -208,7 +208,7 @@ class GridWorld:
         self.robot = config.robot
         self.hand: str | None = None
         self.objects: dict[str, _Obj] = {}
-        self.memory = RobotMemory(self.grid.width, self.grid.height, config.sense_radius)
+        self.memory = self._new_memory()
         self.path: tuple[Cell, ...] = ()
         self._seen: tuple[str, ...] = ()
 
@@ -226,7 +226,7 @@ class GridWorld:
         self.objects = {
             o.id: _Obj(spec=o, start=cells[o.id], cell=cells[o.id]) for o in self.config.objects
         }
-        self.memory = RobotMemory(self.grid.width, self.grid.height, self.config.sense_radius)
+        self.memory = self._new_memory()
         self._seen = self._sense()
         return self.state()
 
@@ -245,9 +245,31 @@ class GridWorld:
         self._seen = self._sense()
         return StepResult(self.state(), action, ok, message, moved, used)
 
+    def _tag_radius(self) -> int | None:
+        """The memory's tag radius: None when every object seen has its tag in range."""
+        radius = self.config.tag_radius
+        return radius if radius < self.config.sense_radius else None
+
+    def _new_memory(self) -> RobotMemory:
+        config = self.config
+        return RobotMemory(
+            self.grid.width, self.grid.height, config.sense_radius, self._tag_radius()
+        )
+
     def _sense(self) -> tuple[str, ...]:
         missed = self.faults.detection_fails if self.fault_rates.detection_failure > 0 else None
-        return tuple(self.memory.sense(self.grid, self.robot, self._on_floor(), missed))
+        seen = tuple(self.memory.sense(self.grid, self.robot, self._on_floor(), missed))
+        if self.memory.unread:
+            self.memory.tags_in_range(self._in_tag_range())
+        return seen
+
+    def _in_tag_range(self) -> tuple[str, ...]:
+        return tuple(
+            o.spec.id
+            for o in self.objects.values()
+            if o.held
+            or (o.cell is not None and chebyshev(o.cell, self.robot) <= self.config.tag_radius)
+        )
 
     def state(self) -> State:
         """The current state as plain frozen data."""
@@ -260,12 +282,7 @@ class GridWorld:
             for o in self.objects.values()
             if o.cell is not None and manhattan(o.cell, self.robot) <= self.config.near_radius
         )
-        in_range = tuple(
-            o.spec.id
-            for o in self.objects.values()
-            if o.held
-            or (o.cell is not None and chebyshev(o.cell, self.robot) <= self.config.tag_radius)
-        )
+        in_range = self._in_tag_range()
         return State(
             tick=self.tick,
             robot=self.robot,
@@ -535,7 +552,9 @@ class GridWorld:
                 held=bool(item["held"]),
                 used=bool(item["used"]),
             )
-        self.memory = RobotMemory.from_data(data["memory"], self.config.sense_radius)
+        self.memory = RobotMemory.from_data(
+            data["memory"], self.config.sense_radius, self._tag_radius()
+        )
         version, internal, gauss = data["rng"]
         self.rng.setstate((int(version), tuple(int(v) for v in internal), gauss))
         if "faults" in data:
