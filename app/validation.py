@@ -11,6 +11,8 @@ author meant, found by reading the scenario and every tag in it the way the robo
   no behaviour's add list and no sensed proposition of the world's objects (`X Found`,
   `Near X`, `Have X`, `Hand Empty`, …, `app.sim.perception`);
 - map markers no object uses (those cells are plain floor);
+- a map with no wall whose edge is drawn with `1` (no `0`): in a map `1` is floor (walls are `2` or `#`),
+  so what was drawn as rooms is one open floor;
 - a tag the wireless tag manager would reject, with its reason (a deliberately broken tag
   is a valid experiment, so this is a warning).
 
@@ -81,6 +83,7 @@ def validate(ref: str, overrides: Iterable[str] = ()) -> Report:
         objects = [o.name for o in world.objects] + [o.id for o in world.objects]
         possible.update(sensed_vocabulary(o.name for o in world.objects))
         report.warnings += _unused_markers(world)
+        report.warnings += _ones_for_walls(world)
         tags = WirelessTagManager(world.max_tag_bytes)
         for i, entry in enumerate(world.objects):
             if entry.tag is None:
@@ -164,6 +167,20 @@ def _unused_markers(world: WorldSpec) -> list[str]:
     parsed = parse_map(world.map_text(), used)
     unused = sorted(set(parsed.markers) - used)
     return [f"world.map: marker {m!r} marks an object no object uses (plain floor)" for m in unused]
+
+
+def _ones_for_walls(world: WorldSpec) -> list[str]:
+    rows = [line.replace(" ", "").replace("\t", "") for line in world.map_text().splitlines()]
+    rows = [row for row in rows if row]
+    if not rows or any(c in row for row in rows for c in "2#"):
+        return []
+    edge = rows[0] + rows[-1] + "".join(row[0] + row[-1] for row in rows)
+    if "1" not in edge or set(edge) & {"0", "."}:
+        return []
+    return [
+        "world.map: no wall anywhere, and the edge is drawn with 1: in a map 1 is floor (0 and 1 "
+        "both), walls are 2 or # — the rooms drawn with 1 are one open floor"
+    ]
 
 
 def _serving_no_goal(behaviours: list[_Behaviour], goals: list[str]) -> list[str]:

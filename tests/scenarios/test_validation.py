@@ -149,3 +149,25 @@ def test_schema_when_printed_then_world_objects_tags_and_every_action_described(
 
 def test_loaded_world_when_valid_then_spec_keeps_raw_world() -> None:
     assert load_scenario("dbn-cake").world is not None
+
+
+@pytest.mark.parametrize(
+    ("rows", "warned"),
+    [
+        (["1111111", "1900041", "1001006", "1111151"], True),  # rooms drawn with 1: no wall
+        (MAP.split("\n"), False),  # walls of 2
+        (["#######", "#90004#", "#.....#", "#######"], False),
+        (["0000000", "0900040", "0000050"], False),  # an open field meant as one
+    ],
+)
+def test_validate_when_map_edge_all_ones_and_no_wall_then_warned_that_1_is_floor(
+    tmp_path: Path, rows: list[str], warned: bool
+) -> None:
+    document = world_document()
+    document["world"]["map"] = "\n".join(rows)
+    report = validate(write(tmp_path, document))
+    assert report.ok
+    hits = [w for w in report.warnings if "1 is floor" in w]
+    assert len(hits) == int(warned)
+    if warned:
+        assert hits[0].startswith("world.map: no wall anywhere")
