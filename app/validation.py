@@ -11,8 +11,8 @@ author meant, found by reading the scenario and every tag in it the way the robo
   no behaviour's add list and no sensed proposition of the world's objects (`X Found`,
   `Near X`, `Have X`, `Hand Empty`, …, `app.sim.perception`);
 - map markers no object uses (those cells are plain floor);
-- a map with no wall whose edge is drawn with `1` (no `0`): in a map `1` is floor (walls are `2` or `#`),
-  so what was drawn as rooms is one open floor;
+- a map with no wall whose edge is drawn with `1` (no `0`): in a map `1` is floor
+  (walls are `2` or `#`), so what was drawn as rooms is one open floor;
 - a tag the wireless tag manager would reject, with its reason (a deliberately broken tag
   is a valid experiment, so this is a warning).
 
