@@ -150,3 +150,45 @@ def test_doorway_sandwich_when_30_seeds_then_made_every_time_and_never_walled_in
     assert result["success_rate"] == 1.0
     assert result["failed_runs"] == {"stuck": 0, "progressing": 0}
     assert not any("Make Toast" in r["completed_goals"] for r in result["per_seed"])
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_unreachable_goal_when_robot_has_nothing_left_to_do_then_it_fails_while_idle_and_letter_is_posted(  # noqa: E501
+    seed: int,
+) -> None:
+    agent = Agent.from_scenario(world("post-stamp-cactus"), seed=seed)
+    events: list[tuple[int, str, str, Any]] = []
+    for _ in range(400):
+        result = agent.tick()
+        for c in result.goal_changes:
+            events.append((result.tick, c["goal"], c["change"], c.get("reason")))
+    posted = next(t for t, g, kind, _ in events if g == "Send Letter" and kind == "completed")
+    cactus = [(t, why) for t, g, kind, why in events if g == "Water Cactus" and kind == "failed"]
+    assert cactus, "the goal no known behaviour can reach never failed"
+    first, reason = cactus[0]
+    assert "no chain of known behaviours" in reason and "the robot idle in" in reason
+    assert posted < first <= posted + 2 * agent.window
+    assert agent.manager.goal("Send Letter").status.value == "completed"
+
+
+def test_fence_when_robot_arrives_at_sandpaper_then_picks_it_up_instead_of_walking_back() -> None:
+    agent = Agent.from_scenario(world("fence-sand-paint"), seed=0)
+    selected: list[str | None] = []
+    for _ in range(300):
+        result = agent.tick()
+        selected.append(result.selected)
+        if "Paint the Fence" in agent.manager.goals and (
+            agent.manager.goal("Paint the Fence").status.value == "completed"
+        ):
+            break
+    assert agent.manager.goal("Paint the Fence").status.value == "completed"
+    walks = [i for i, s in enumerate(selected) if s == "Go to Sandpaper"]
+    # the tick after the last step of the walk to the sandpaper picks it up
+    assert selected[walks[-1] + 1] == "Pick up Sandpaper"
+    assert selected.index("Sand Fence") < selected.index("Pick up Brush")
+
+
+@pytest.mark.slow
+def test_fence_when_20_random_placements_then_painted_in_at_least_19() -> None:
+    result = sweep(world("fence-sand-paint"), range(20), optimum=False)
+    assert result["success_rate"] >= 0.95
