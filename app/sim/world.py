@@ -33,7 +33,15 @@ from enum import StrEnum
 from typing import Any
 
 from app.sim.faults import FaultInjector, FaultRates
-from app.sim.grid import Cell, GridMap, chebyshev, connected, manhattan, neighbours4
+from app.sim.grid import (
+    Cell,
+    GridMap,
+    bfs_distances,
+    chebyshev,
+    connected,
+    manhattan,
+    neighbours4,
+)
 from app.sim.robot import RobotMemory
 
 MAX_PLACEMENT_ATTEMPTS = 2000
@@ -478,7 +486,8 @@ class GridWorld:
         loose = [o for o in self.config.objects if o.random or o.cell is None]
         if not loose:
             return cells
-        floor = [c for c in self.grid.floor() if c != self.config.robot]
+        reachable = self._reachable_floor()
+        floor = [c for c in self.grid.floor() if c != self.config.robot and c in reachable]
         for _ in range(MAX_PLACEMENT_ATTEMPTS):
             trial = dict(cells)
             for obj in loose:
@@ -495,16 +504,29 @@ class GridWorld:
             else:
                 if self._placement_ok(trial):
                     return trial
-        raise ValueError("could not place the objects: the map has too little free floor")
+        raise ValueError(
+            "could not place the objects: the map has too little free floor that the robot "
+            f"can reach ({len(floor)} cells) for {len(loose)} objects at spacing "
+            f"{self.config.spacing}, each keeping a free neighbour and every cell reachable"
+        )
+
+    def _reachable_floor(self) -> frozenset[Cell]:
+        """The floor the robot can reach on the empty map (a sealed room is not in it)."""
+        grid = self.grid
+        return frozenset(
+            bfs_distances(self.config.robot, lambda c: grid.in_bounds(c) and not grid.is_wall(c))
+        )
 
     def _placement_ok(self, cells: Mapping[str, Cell]) -> bool:
-        """Every floor cell stays reachable and every object keeps a free neighbour."""
+        """Every floor cell the robot can reach on the empty map stays reachable, and every
+        object keeps a free neighbour. Random objects go only where the robot can reach
+        (`_place_objects`); one the scenario puts in a sealed room stays there."""
         occupied = set(cells.values())
 
         def free(cell: Cell) -> bool:
             return not self.grid.is_wall(cell) and cell not in occupied
 
-        floor = [c for c in self.grid.floor() if c not in occupied]
+        floor = [c for c in self._reachable_floor() if c not in occupied]
         if not connected([self.config.robot, *floor], free):
             return False
         return all(any(free(n) for n in neighbours4(c)) for c in occupied)

@@ -201,3 +201,80 @@ def test_respawn_when_object_used_then_back_at_its_start_cell() -> None:
     w.step(Action(ActionType.USE, "A"))
     assert w.respawn(["a"]) == ["a"]
     assert w.state().object("a") == replace(w.state().object("a"), cell=(2, 1), used=False)
+
+
+SEALED = """
+2 2 2 2 2 2 2 2 2 2
+2 9 0 0 0 0 2 0 0 2
+2 0 0 0 0 0 2 0 0 2
+2 0 0 0 0 0 2 2 2 2
+2 2 2 2 2 2 2 2 2 2
+"""
+
+
+def test_reset_when_map_has_a_sealed_room_then_random_objects_placed_where_the_robot_reaches() -> (
+    None
+):
+    # the room at x 7-8, y 1-2 is floor no door leads to: a fixed object may stand there
+    # (seen through the wall, never reached), random ones go where the robot can walk
+    objects = (
+        ObjectSpec("coin", "Coin", cell=(7, 1)),
+        *(ObjectSpec(f"o{i}", f"O{i}", random=True) for i in range(3)),
+    )
+    w = world(SEALED, objects)
+    sealed = {(7, 1), (8, 1), (7, 2), (8, 2)}
+    for seed in range(15):
+        w.reset(seed)
+        cells = cells_of(w)
+        assert cells["coin"] == (7, 1)
+        assert not {cells[f"o{i}"] for i in range(3)} & sealed
+
+
+def test_reset_when_no_room_for_the_objects_then_error_says_how_much_reachable_floor() -> None:
+    objects = tuple(ObjectSpec(f"o{i}", f"O{i}", random=True) for i in range(9))
+    w = world(SEALED, objects)
+    with pytest.raises(ValueError, match=r"reach \(14 cells\) for 9 objects at spacing 2"):
+        w.reset(0)
+
+
+HALL = """
+2 2 2 2 2 2 2 2 2 2
+2 9 0 0 0 0 0 0 0 2
+2 0 0 0 0 0 0 0 0 2
+2 2 2 2 2 2 2 2 2 2
+"""
+
+
+def test_explore_when_object_seen_beyond_tag_range_then_unexplored_until_its_tag_was_in_range() -> (
+    None
+):
+    # sense radius 5 shows the lamp at (7, 2) after a few steps; tags read at 1
+    w = world(HALL, (ObjectSpec("lamp", "Lamp", cell=(7, 2)),), sense_radius=5, tag_radius=1)
+    w.reset(0)
+    reads: list[int] = []
+    steps = 0
+    while w.state().unexplored and steps < 40:
+        assert w.step(Action(ActionType.EXPLORE)).ok
+        steps += 1
+        if "lamp" in w.state().in_tag_range:
+            reads.append(steps)
+    assert reads, "exploring ended before the lamp's tag was ever in reading range"
+    assert chebyshev(w.state().robot, (7, 2)) <= 1
+    assert not w.state().unexplored and w.memory.unread == set()
+
+
+def test_explore_when_unread_object_unreachable_then_exploring_still_ends() -> None:
+    w = world(SEALED, (ObjectSpec("coin", "Coin", cell=(7, 1)),), sense_radius=5, tag_radius=1)
+    w.reset(0)
+    assert explore(w) < 40
+    assert not w.state().unexplored and "coin" in w.memory.objects
+    assert "coin" in w.memory.unread  # seen through the wall, its tag never in range
+
+
+def test_memory_when_snapshotted_then_unread_objects_kept() -> None:
+    w = world(SEALED, (ObjectSpec("coin", "Coin", cell=(7, 1)),), sense_radius=5, tag_radius=1)
+    w.reset(0)
+    explore(w)
+    again = world(SEALED, (ObjectSpec("coin", "Coin", cell=(7, 1)),), sense_radius=5, tag_radius=1)
+    again.load_data(w.to_data())
+    assert again.memory.unread == {"coin"}
