@@ -192,3 +192,21 @@ def test_fence_when_robot_arrives_at_sandpaper_then_picks_it_up_instead_of_walki
 def test_fence_when_20_random_placements_then_painted_in_at_least_19() -> None:
     result = sweep(world("fence-sand-paint"), range(20), optimum=False)
     assert result["success_rate"] >= 0.95
+
+
+def test_reading_room_when_objects_seen_from_afar_then_robot_walks_up_to_read_their_tags() -> None:
+    summary = run_grid(world("reading-room"), ticks=None, seed=0, stop="objective")["summary"]
+    assert summary["objective_completed"]
+    # the book's room has no door: its tag is never read, so its goal is never learned
+    assert "Read Book" not in summary["completed_goals"] + summary["failed_goals"]
+
+
+def test_handyman_when_map_has_a_sealed_storeroom_then_objects_placed_and_all_three_goals_done() -> (
+    None
+):
+    corrupt = 0
+    for seed in (0, 1):
+        summary = run_grid(world("handyman"), ticks=None, seed=seed, stop="objective")["summary"]
+        assert summary["objective_completed"]
+        corrupt += summary["faults"]["tag_failure"]
+    assert corrupt > 0  # corrupt reads were survived (read again)
