@@ -23,6 +23,13 @@ and interleaved across rows (no repeat is timed on those states). A row per Maes
 strategy and backend (`maes` is the numpy backend, the default; `maes/python` the readable
 reference), and the other strategies.
 
+Right after its timed decision each row decides once more, on a second fresh state, and
+that decision is timed apart (`b2b`, back to back: the row's code and arrays still in the
+caches, as when an engine decides again at once). The interleaved median is the one the
+targets read: a decision after other work is what a robot's tick makes (its simulator
+ran in between), and on this machine 10 ms of other Python work slow the next
+microseconds several-fold (README, "Warm and cold caches").
+
 The "(baseline)" row times one dictionary look-up per active link of the same state and
 no engine work at all: the machine's own speed, measured in the same run. Targets are
 ratios to it (issue 10): one `maes` decision at most 2× the baseline at 1 000 and 10 000
@@ -134,6 +141,8 @@ class Row:
     first: float | None = None
     firsts: list[float] = field(default_factory=list)
     times: list[float] | None = None
+    warm_times: list[float] = field(default_factory=list)
+    """Back to back: the decision right after the timed one, on a second fresh state."""
     links: int = 0
 
 
@@ -189,13 +198,14 @@ def first_decision(network: RandomNetwork, row: Row, state: WorldState) -> None:
     row.times = []
 
 
-def time_decision(row: Row, state: WorldState) -> None:
-    """Time one decision of the row's engine on `state`, from zero activation."""
+def time_decision(row: Row, state: WorldState, into: list[float] | None = None) -> None:
+    """Time one decision of the row's engine on `state`, from zero activation, into
+    `into` (default the row's `times`)."""
     assert row.engine is not None and row.times is not None
     row.engine.activation = {}
     start = _clock()
     row.engine.decide(state)
-    row.times.append(_clock() - start)
+    (row.times if into is None else into).append(_clock() - start)
 
 
 BASELINE = "(baseline)"
@@ -288,12 +298,15 @@ def run(
     for n in sizes:
         network = random_network(n, seed)
         states = fresh_states(network, repeats + COLD_STARTS, seed)
+        second_states = fresh_states(network, repeats + COLD_STARTS, seed + 1_000_003)
         rows = [r for r in rows_for(strategies, backends) if r.name not in stopped]
         energy = {b.name: float(i) for i, b in enumerate(network.behaviours)}
-        targets = []
-        for state in states:
+        targets, second_targets = [], []
+        for state, second in zip(states, second_states, strict=True):
             links = build_links(network.behaviours, network.goals, state)
             targets.append([link.target for link in links])
+            links = build_links(network.behaviours, network.goals, second)
+            second_targets.append([link.target for link in links])
         for row in rows:
             row.links = len(targets[0])  # every row decides on the same active links
         for cold in range(COLD_STARTS):  # interleaved across rows, like the repeats
@@ -308,12 +321,16 @@ def run(
             for row in rows[shift:] + rows[:shift]:
                 if row.strategy is None:
                     baseline.times.append(time_baseline(targets[r], energy))
+                    baseline.warm_times.append(time_baseline(second_targets[r], energy))
                 else:
                     time_decision(row, states[r])
+                    time_decision(row, second_states[r], row.warm_times)
         base = statistics.median(baseline.times)
+        warm_base = statistics.median(baseline.warm_times)
         for row in rows:
             assert row.times is not None
             seconds = statistics.median(row.times)
+            warm = statistics.median(row.warm_times)
             result: dict[str, object] = {
                 "strategy": row.name,
                 "behaviours": n,
@@ -321,6 +338,8 @@ def run(
                 "first_ms": row.first * 1e3 if row.first is not None else None,
                 "median_ms": seconds * 1e3,
                 "ratio": seconds / base if base > 0 else None,
+                "b2b_ms": warm * 1e3,
+                "b2b_ratio": warm / warm_base if warm_base > 0 else None,
                 "first_ratio": row.first / base if row.first is not None and base > 0 else None,
                 "us_per_link": seconds * 1e6 / row.links if row.links else None,
                 "growth_per_behaviour": None,
@@ -356,11 +375,13 @@ def print_table(rows: Sequence[dict[str, object]], repeats: int, seed: int) -> N
         f"from zero activation, on a fresh random state per repeat; median of {repeats} "
         f"interleaved repeats; first = median of {COLD_STARTS} first decisions, each on a "
         f"cold start; × = ratio to the (baseline) median of the same size in this run; "
+        f"b2b = the decision right after, on a second fresh state (its × to the baseline's "
+        f"own second pass); "
         f"clock {_clock_name()}; network seed {seed}, Python {sys.version.split()[0]}."
     )
     header = (
         f"{'strategy':<22}{'behaviours':>11}{'links':>8}{'first ms':>10}{'first ×':>9}"
-        f"{'median ms':>11}{'×':>7}{'growth/link':>13}  target"
+        f"{'median ms':>11}{'×':>7}{'b2b ms':>9}{'b2b ×':>7}{'growth/link':>13}  target"
     )
     print(header)
     print("-" * len(header))
@@ -376,6 +397,7 @@ def print_table(rows: Sequence[dict[str, object]], repeats: int, seed: int) -> N
             f"{r['strategy']!s:<22}{r['behaviours']!s:>11}{r['links']!s:>8}"
             f"{_fmt(r['first_ms'], '.1f'):>10}{_fmt(r['first_ratio'], '.1f'):>9}"
             f"{_fmt(r['median_ms'], '.3f'):>11}{_fmt(r['ratio'], '.2f'):>7}"
+            f"{_fmt(r['b2b_ms'], '.3f'):>9}{_fmt(r['b2b_ratio'], '.2f'):>7}"
             f"{_fmt(r['growth_per_link'], '.2f'):>13}  {verdict}"
         )
 
