@@ -200,6 +200,15 @@ def test_fallback_when_blocked_then_most_activated_executable_with_bonus() -> No
     )
     assert fallback(committed, {"A"}, "ABCD") == "B"  # 3 + 2 = 5 > 4
     assert fallback(decision, {"A", "B", "C"}, "ABCD") is None
+    inhibited = Decision(
+        selected="A",
+        energies={"A": 5.0, "B": -1.0, "C": 4.0},
+        executable=frozenset({"A", "B", "C"}),
+        committed=("B",),
+        bonus=4.0,
+    )
+    # as in selection: max(−1, 0) + 4 = 4 ties with C, and the tie goes to committed B
+    assert fallback(inhibited, {"A"}, "ABC") == "B"
 
 
 def test_advances_when_add_list_already_true_then_false() -> None:
