@@ -7,6 +7,16 @@
 // stream is closed for good (the server answered with an error, or restarted), a new
 // EventSource is opened after a growing delay; the server then starts with a snapshot.
 
+// A page that shows only the newest state (all but the Charts page) asks for at most one
+// tick event per TICK_EVERY_MS, the newest (GET /api/events?ticks=latest, which merges the
+// skipped ticks' faults, learned and succeeded and keeps every other event in order):
+// at 100 ticks/s, parsing and dispatching 100 events a second was most of a live page's
+// main thread (issue 9, item 7). A page that needs every tick says <body data-ticks="all">.
+export const TICK_EVERY_MS = 100;
+const STREAM_URL = document.body.dataset.ticks === "all"
+  ? "/api/events"
+  : `/api/events?ticks=latest&every_ms=${TICK_EVERY_MS}`;
+
 const EVENT_TYPES = ["snapshot", "tick", "goal", "network", "clients", "runner", "breakpoint", "control"];
 const MAX_RETRY_MS = 10000;
 
@@ -70,7 +80,7 @@ function scheduleReconnect() {
 function open() {
   if (source) source.close();
   setStatus("connecting", "connecting…");
-  source = new EventSource("/api/events");
+  source = new EventSource(STREAM_URL);
   source.addEventListener("open", () => {
     retryMs = 500;
     setStatus("open", "live");

@@ -47,6 +47,21 @@ Every event has an integer ``id`` and JSON ``data``. The events, by ``event`` na
     (ticks left) after a force, forbid, release or breakpoint command, and after every
     tick that changed the ticks left (`app.web.control`).
 
+Query parameters (a bad value is a 422 problem with a short ``detail``):
+
+``ticks=all`` (the default)
+    every ``tick`` event, as above (the Charts page, which draws every tick's energies).
+``ticks=latest`` and optionally ``every_ms`` (10 to 10 000, default 100)
+    at most one ``tick`` event per ``every_ms``, the newest (`app.web.coalescing`): a tick
+    that comes sooner than ``every_ms`` after the last one sent is held and sent when its
+    interval has passed, replaced by a newer one meanwhile; every other event is sent at
+    once, right after the held tick, so the order (and the growing ids) of the full stream
+    are kept. A sent tick carries the ``faults`` of the ticks it replaced (in order), and
+    its ``learned`` and ``succeeded`` are the union over them; the other fields are its
+    own. Replay and snapshots are as for ``ticks=all``, and a replayed backlog is coalesced
+    too. ``every_ms`` without ``ticks=latest`` is a 422. The GUI's pages that show only
+    the newest state use it (``static/js/live.js``; ``<body data-ticks="all">`` opts out).
+
 A client reconnecting with ``Last-Event-ID`` gets the events it missed, in order, then
 the live stream; the stream never replays an event twice. A client that falls
 ``history.client_queue`` events behind is dropped (its stream ends; browsers reconnect).
@@ -67,13 +82,14 @@ from __future__ import annotations
 import asyncio
 import logging
 from collections.abc import AsyncIterator, Awaitable, Callable
-from typing import Annotated, Protocol
+from typing import Annotated, Literal, Protocol
 
-from fastapi import APIRouter, Header
+from fastapi import APIRouter, Header, HTTPException, Query, status
 from sse_starlette import EventSourceResponse
 from starlette.types import Message, Send
 
-from app.web.broadcaster import Broadcaster, Event
+from app.web.broadcaster import Broadcaster, Event, Subscription
+from app.web.coalescing import TickCoalescer
 from app.web.deps import ServiceDep
 
 logger = logging.getLogger(__name__)
@@ -82,6 +98,11 @@ router = APIRouter(prefix="/api", tags=["events"])
 
 RETRY_MS = 2_000
 """Reconnection delay the browser is told to use."""
+
+DEFAULT_EVERY_MS = 100
+"""The interval of ``ticks=latest`` when ``every_ms`` is not given."""
+MIN_EVERY_MS, MAX_EVERY_MS = 10, 10_000
+"""The bounds of ``every_ms``."""
 
 RETRY_FRAME = f"retry: {RETRY_MS}\r\n\r\n".encode()
 """Sent first on every stream (a frame with no data dispatches no event)."""
@@ -110,11 +131,14 @@ async def event_stream(
     broadcaster: Broadcaster,
     snapshot: Callable[[], Awaitable[SnapshotLike]],
     last_event_id: int | None,
+    coalescer: TickCoalescer | None = None,
 ) -> AsyncIterator[bytes]:
     """Snapshot or missed events first, then live events until dropped or closed.
 
     A client that needs a snapshot gets the shared one and then every event published
-    after it (so nothing falls between the snapshot and the live stream).
+    after it (so nothing falls between the snapshot and the live stream). With a
+    `coalescer` (``ticks=latest``), the backlog and the live events pass through it: a
+    held tick goes out when it is due or just before the next other event.
     """
     first = [RETRY_FRAME]
     since = last_event_id
@@ -123,20 +147,47 @@ async def event_stream(
         first.append(shared.snapshot_frame)
         since = shared.event_id
     client, backlog = broadcaster.subscribe(since)
-    first.extend(event.frame for event in backlog or [])
+    if coalescer is None:
+        first.extend(event.frame for event in backlog or [])
+    else:
+        for event in backlog or []:
+            first.extend(coalescer.feed(event, hold=True))
+        first.extend(coalescer.flush())
     try:
         for frame in first:
             yield frame
+        if coalescer is not None:
+            async for frame in _coalesced(client, coalescer):
+                yield frame
+            return
         while True:
-            event: Event | None = await client.next_event()
-            if event is None:
+            live: Event | None = await client.next_event()
+            if live is None:
                 break
-            yield event.frame
+            yield live.frame
     except asyncio.CancelledError:
         logger.debug("SSE client disconnected")
         raise
     finally:
         broadcaster.unsubscribe(client)
+
+
+async def _coalesced(client: Subscription, coalescer: TickCoalescer) -> AsyncIterator[bytes]:
+    """The frames of `client`'s live events through `coalescer`: a held tick is sent
+    when it is due, or before the next event, whichever comes first."""
+    while True:
+        wait = coalescer.until_due()
+        try:
+            async with asyncio.timeout(wait):
+                event = await client.next_event()
+        except TimeoutError:
+            for frame in coalescer.flush():
+                yield frame
+            continue
+        if event is None:
+            return
+        for frame in coalescer.feed(event):
+            yield frame
 
 
 class SharedEventResponse(EventSourceResponse):
@@ -163,12 +214,35 @@ class SharedEventResponse(EventSourceResponse):
 async def events(
     service: ServiceDep,
     last_event_id: Annotated[str | None, Header(description="id of the last event seen")] = None,
+    ticks: Annotated[
+        Literal["all", "latest"],
+        Query(description="`all`: every tick event; `latest`: at most one per every_ms"),
+    ] = "all",
+    every_ms: Annotated[
+        int | None,
+        Query(
+            ge=MIN_EVERY_MS,
+            le=MAX_EVERY_MS,
+            description=f"with ticks=latest: the interval (default {DEFAULT_EVERY_MS} ms)",
+        ),
+    ] = None,
 ) -> EventSourceResponse:
-    """The live event stream; see the module documentation for the events."""
+    """The live event stream; see the module documentation for the events and the
+    coalesced form (``ticks=latest``)."""
+    if every_ms is not None and ticks != "latest":
+        raise HTTPException(
+            status.HTTP_422_UNPROCESSABLE_CONTENT, "every_ms applies to ticks=latest only"
+        )
+    coalescer = None
+    if ticks == "latest":
+        coalescer = TickCoalescer((every_ms or DEFAULT_EVERY_MS) / 1000)
     settings = service.settings
     return SharedEventResponse(
         event_stream(
-            service.broadcaster, service.runner.publisher.views, parse_last_event_id(last_event_id)
+            service.broadcaster,
+            service.runner.publisher.views,
+            parse_last_event_id(last_event_id),
+            coalescer,
         ),
         ping=settings.sse_ping,
         send_timeout=settings.sse_send_timeout,
