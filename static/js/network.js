@@ -767,6 +767,14 @@ async function refreshState() {
   }
 }
 const refreshStateSoon = throttle(refreshState, STATE_MS);
+// While the run goes, the panel shows the propositions of the newest tick (what its
+// decision saw: the world after the tick before it) instead of asking for them each
+// second (a request a second was ~1 % of the main thread at 100 ticks/s, issue 9, item 7);
+// paused or stepped, it asks for the world after the last action, as before.
+let running = false;
+function keepRunning(runner) {
+  if (runner && typeof runner.running === "boolean") running = runner.running;
+}
 
 let behavioursRequest = null; // the latest GET /api/behaviours
 
@@ -806,6 +814,7 @@ function keepBehaviours(list) {
 cy.on("tap", 'node[kind = "behaviour"]', (event) => showDetails(event.target.data("name")));
 
 on("snapshot", (data) => {
+  keepRunning(data.runner);
   networkVersion += 1;
   pendingNetwork = null;
   keepBehaviours(data.behaviours);
@@ -893,7 +902,8 @@ on("tick", (data) => {
   if (document.hidden) return;
   drawLiveSoon();
   refreshTagsSoon();
-  refreshStateSoon();
+  if (running && Array.isArray(data.state)) showPropositionsSoon(data.state);
+  else refreshStateSoon();
   if (linksStale) {
     linksStale = false;
     fetchLinksSoon();
@@ -936,7 +946,10 @@ follow({
 });
 
 refreshState();
-on("runner", refreshState);
+on("runner", (data) => {
+  keepRunning(data);
+  refreshState();
+});
 refreshBehaviours().then(refreshNetwork);
 refreshTags();
 start();
