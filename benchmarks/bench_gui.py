@@ -17,6 +17,10 @@ Starts `dbn serve` on 127.0.0.1 (a temporary SQLite file, scenario `dbn-cake-the
   for the Goals page, which only follows the stream, as the baseline of the same run
   (what any page pays for 100 events a second and its frames).
 
+The pages open the event stream as the GUI does: the Charts page the full stream, the
+others the coalesced one (``/api/events?ticks=latest``: at most one tick event per 250 ms
+on the Network page, per 100 ms on the Goals page; `app.web.coalescing`).
+
 Each measurement is repeated `--repeats` times, interleaved, and the median printed;
 `--json` prints one JSON document. Everything is bounded: the server is stopped at the end
 (or when this process dies), every wait has a timeout.
