@@ -249,7 +249,8 @@ def test_tracker_when_robot_idles_and_goal_unreachable_then_fails_after_f_ticks_
     assert failed == [
         (
             7,
-            "no progress for 6 ticks (distance no chain of known behaviours, the robot idle in 6 of them)",
+            "no progress for 6 ticks (distance no chain of known behaviours, "
+            "the robot idle in 6 of them)",
         )
     ]
 

@@ -201,9 +201,7 @@ def test_reading_room_when_objects_seen_from_afar_then_robot_walks_up_to_read_th
     assert "Read Book" not in summary["completed_goals"] + summary["failed_goals"]
 
 
-def test_handyman_when_map_has_a_sealed_storeroom_then_objects_placed_and_all_three_goals_done() -> (
-    None
-):
+def test_handyman_when_map_has_a_sealed_storeroom_then_placed_and_all_three_goals_done() -> None:
     corrupt = 0
     for seed in (0, 1):
         summary = run_grid(world("handyman"), ticks=None, seed=seed, stop="objective")["summary"]
