@@ -106,11 +106,14 @@ def test_goal_unreachable_already_protects_nothing() -> None:
     assert vetoed(model, state, ["Pick up Milk"]) == {}
 
 
-def test_learn_steps_only_while_unexplored() -> None:
+def test_learn_steps_only_while_unexplored_and_with_the_hand_empty() -> None:
     model = tea_model(CUP, seen=["Cup"])
-    names = {n for n, _s, _c in model.successors(keys("Unexplored"))}
+    names = {n for n, _s, _c in model.successors(keys("Unexplored", "Hand Empty"))}
     assert f"{LEARN}{normalise('Water Boiled')}" in names
     assert not any(n.startswith(LEARN) for n, _s, _c in model.successors(keys("Hand Empty")))
+    # how a tag not read yet makes it true is unknown: with the hand full, no learn step
+    full = keys("Unexplored", "Hand Full", "Have Milk")
+    assert not any(n.startswith(LEARN) for n, _s, _c in model.successors(full))
 
 
 GATE = [
