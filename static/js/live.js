@@ -12,7 +12,7 @@
 // skipped ticks' faults, learned and succeeded and keeps every other event in order):
 // at 100 ticks/s, parsing and dispatching 100 events a second was most of a live page's
 // main thread (issue 9, item 7). A page that needs every tick says <body data-ticks="all">;
-// one that repaints less often may ask for fewer, e.g. <body data-tick-ms="250">.
+// one that repaints less often may ask for fewer, e.g. <body data-tick-ms="500">.
 export const TICK_EVERY_MS = Number(document.body.dataset.tickMs) || 100;
 const STREAM_URL = document.body.dataset.ticks === "all"
   ? "/api/events"

@@ -36,7 +36,7 @@ def test_network_page_when_on_the_coalesced_stream_then_it_follows_steps_and_the
     network = open_page(server.url + "/network")
     charts = open_page(server.url + "/charts")
     assert [u.split("/api/", 1)[1] for u in stream_urls(network)] == [
-        "events?ticks=latest&every_ms=250"
+        "events?ticks=latest&every_ms=500"
     ]
     assert [u.split("/api/", 1)[1] for u in stream_urls(charts)] == ["events"]
     network.wait_for_function(
@@ -44,7 +44,7 @@ def test_network_page_when_on_the_coalesced_stream_then_it_follows_steps_and_the
     )
 
     # Stepped: each tick reaches the page (the first of an interval goes out at once, a
-    # held one within 250 ms, the Network page's interval), its energies on the graph.
+    # held one within 500 ms, the Network page's interval), its energies on the graph.
     for expected in (1, 2, 3):
         record = server.api("POST", "/api/runner/step")["tick"]
         tick = record["tick"]
