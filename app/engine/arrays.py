@@ -305,12 +305,6 @@ class LinkPool:
         reverse: Ints = np.where(self.pair_reverse >= 0, self.pair_reverse, len(self.pair_reverse))
         return reverse.astype(np.intp)
 
-    @cached_property
-    def pair_reverse_row(self) -> tuple[Ints, Bools]:
-        """`pair_reverse` as an index (0 where there is none) and where there is one."""
-        reverse = self.pair_reverse
-        return np.maximum(reverse, 0), reverse >= 0
-
     @classmethod
     def shared(cls, behaviours: Sequence[Behaviour]) -> LinkPool:
         """The pool of these very behaviour objects, kept for the last few such sets.
@@ -775,27 +769,17 @@ def _make_plan(
         fan = con.fan
         t = live[pool.conflict_entry]
         c_coef = c_coef * (base / (fan * t + (base - fan)))
-    pairs = len(pool.pair_source)
-    pair_coefficient = _sums(pool.conflict_pair, c_coef * conflict_on, pairs)
-    pair_active = np.zeros(pairs, np.bool_)
-    pair_active[pool.conflict_pair[conflict_on]] = True
-    reverse, has_reverse = pool.pair_reverse_row
-    mutual = pair_active & has_reverse & pair_active[reverse]
-    return ArrayPlan(
-        names=pool.names,
+    return _finish_plan(
+        pool,
         external=external,
-        environment=env,
-        environment_on=env_on,
-        goals=goal_rows,
+        env=env,
+        env_on=env_on,
+        goal_rows=goal_rows,
         goal_on=goal_on,
         spread_on=spread_on,
-        spread_coefficient=s_coef,
-        spread_weight=s_coef * spread_on,
+        s_coef=s_coef,
         conflict_on=conflict_on,
-        link_coefficient=c_coef,
-        pair_coefficient=pair_coefficient,
-        pair_active=pair_active,
-        pair_mutual=mutual,
+        c_coef=c_coef,
     )
 
 
@@ -862,6 +846,35 @@ def _plain_plan(
         spread_on=spread_on,
         conflict_on=conflict_on,
     )
+    return _finish_plan(
+        pool,
+        external=external,
+        env=env,
+        env_on=env_on,
+        goal_rows=goal_rows,
+        goal_on=goal_on,
+        spread_on=spread_on,
+        s_coef=s_coef,
+        conflict_on=conflict_on,
+        c_coef=c_coef,
+    )
+
+
+def _finish_plan(
+    pool: LinkPool,
+    *,
+    external: Floats,
+    env: Floats,
+    env_on: Bools,
+    goal_rows: _GoalRows,
+    goal_on: Bools,
+    spread_on: Bools,
+    s_coef: Floats,
+    conflict_on: Bools,
+    c_coef: Floats,
+) -> ArrayPlan:
+    """The plan from its rows, with the conflictor pairs worked out: a pair is active when
+    one of its links is, mutual when its reverse pair is active too."""
     pairs = len(pool.pair_source)
     pair_coefficient = _sums(pool.conflict_pair, c_coef * conflict_on, pairs)
     pair_active = np.zeros(pairs + 1, np.bool_)  # the last: "no reverse pair"
