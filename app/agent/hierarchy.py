@@ -54,7 +54,6 @@ from __future__ import annotations
 import random
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from itertools import chain
 from typing import Any, Literal
 
 from app.agent.commitment import Intention, committed_behaviours
@@ -68,7 +67,7 @@ from app.agent.tags import TagBehaviour
 from app.engine.links import build_links
 from app.engine.model import Behaviour, Goal, WorldState, normalise
 from app.engine.network import BehaviourNetwork, Decision, Parameters
-from app.engine.selection import choose, committed_energy
+from app.engine.selection import choose, competitors
 from app.engine.vocabulary import GoalStatus
 from app.scenarios.build import behaviour_from_spec
 from app.scenarios.schema import BehaviourSpec
@@ -595,17 +594,9 @@ def fallback(decision: Decision, blocked: set[str], order: Sequence[str]) -> str
     there is none."""
     if decision.selected is not None and decision.selected not in blocked:
         return decision.selected
-    committed = [n for n in order if n in decision.committed]
-    return choose(
-        (
-            (name, committed_energy(decision.energies.get(name, 0.0), decision.bonus))
-            if name in decision.committed
-            else (name, decision.energies.get(name, 0.0))
-            for name in chain(committed, (n for n in order if n not in decision.committed))
-            if name in decision.executable and name not in blocked
-        ),
-        float("-inf"),
-    )
+    names = (n for n in order if n in decision.executable and n not in blocked)
+    ranked = competitors(names, decision.energies, decision.committed, decision.bonus)
+    return choose(ranked, float("-inf"))
 
 
 def with_fallback(decision: Decision, selected: str | None) -> Decision:

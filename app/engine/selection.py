@@ -31,7 +31,6 @@ a fence to sand and then paint, packets with dbn-cake's block, 6 of 20 seeds suc
 from __future__ import annotations
 
 from collections.abc import Collection, Iterable, Mapping
-from itertools import chain
 
 from app.engine.view import NetworkView
 from app.engine.vocabulary import ResetPolicy
@@ -66,23 +65,24 @@ def select(
     Committed behaviours compete with `bonus` added (see the module docstring); `banned`
     ones (forbidden by a person, `app.agent.control`) do not compete.
     """
-    executable, get = view.executable, activation.get
-    lifted = [
-        (name, committed_energy(get(name, 0.0), bonus))
-        for name in view.order
-        if bonus and name in committed and name in executable and name not in banned
-    ]
-    return choose(
-        chain(
-            lifted,
-            (
-                (name, get(name, 0.0))
-                for name in view.order
-                if name in executable and name not in banned and not (bonus and name in committed)
-            ),
-        ),
-        threshold,
-    )
+    competing = (n for n in view.order if n in view.executable and n not in banned)
+    return choose(competitors(competing, activation, committed, bonus), threshold)
+
+
+def competitors(
+    names: Iterable[str],
+    energies: Mapping[str, float],
+    committed: Collection[str],
+    bonus: float,
+) -> list[tuple[str, float]]:
+    """(name, ã) of `names` in the order `choose` scans them: the committed ones first
+    (when there is a bonus), then the others, each in the order given."""
+    get = energies.get
+    names = list(names)
+    if not bonus:
+        return [(name, get(name, 0.0)) for name in names]
+    first = [(n, committed_energy(get(n, 0.0), bonus)) for n in names if n in committed]
+    return first + [(n, get(n, 0.0)) for n in names if n not in committed]
 
 
 def committed_energy(energy: float, bonus: float) -> float:

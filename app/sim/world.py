@@ -502,7 +502,7 @@ class GridWorld:
                     break
                 trial[obj.id] = options[self.rng.randrange(len(options))]
             else:
-                if self._placement_ok(trial):
+                if self._placement_ok(trial, reachable):
                     return trial
         raise ValueError(
             "could not place the objects: the map has too little free floor that the robot "
@@ -517,16 +517,17 @@ class GridWorld:
             bfs_distances(self.config.robot, lambda c: grid.in_bounds(c) and not grid.is_wall(c))
         )
 
-    def _placement_ok(self, cells: Mapping[str, Cell]) -> bool:
-        """Every floor cell the robot can reach on the empty map stays reachable, and every
-        object keeps a free neighbour. Random objects go only where the robot can reach
-        (`_place_objects`); one the scenario puts in a sealed room stays there."""
+    def _placement_ok(self, cells: Mapping[str, Cell], reachable: frozenset[Cell]) -> bool:
+        """Every cell of `reachable` (the floor the robot reaches on the empty map) stays
+        reachable, and every object keeps a free neighbour. Random objects go only where
+        the robot can reach (`_place_objects`); one the scenario puts in a sealed room
+        stays there."""
         occupied = set(cells.values())
 
         def free(cell: Cell) -> bool:
             return not self.grid.is_wall(cell) and cell not in occupied
 
-        floor = [c for c in self._reachable_floor() if c not in occupied]
+        floor = [c for c in reachable if c not in occupied]
         if not connected([self.config.robot, *floor], free):
             return False
         return all(any(free(n) for n in neighbours4(c)) for c in occupied)
