@@ -30,6 +30,10 @@ targets read: a decision after other work is what a robot's tick makes (its simu
 ran in between), and on this machine 10 ms of other Python work slow the next
 microseconds several-fold (README, "Warm and cold caches").
 
+The numpy backend's compiled loops (`app.engine.kernels`, numba) are readied once before
+the first row, as the service does at its start (the time is printed; ``DBN_KERNELS=0``
+times the array operations alone).
+
 The "(baseline)" row times one dictionary look-up per active link of the same state and
 no engine work at all: the machine's own speed, measured in the same run. Targets are
 ratios to it (issue 10): one `maes` decision at most 2× the baseline at 1 000 and 10 000
@@ -50,6 +54,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
+from app.engine import kernels
 from app.engine.arrays import forget_shared_pools
 from app.engine.links import build_links, forget_shared_indexes
 from app.engine.model import Behaviour, Goal, WorldState
@@ -440,6 +445,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 0
     for strategy in strategies:  # import the code first: a first decision builds data only
         get_spreader(strategy)
+    start = time.perf_counter()
+    kernels.warm()  # once per process, like the service's start: not a network's first decision
+    compile_s = time.perf_counter() - start
     rows = run(sizes, strategies, args.repeats, args.seed, args.budget, backends=backends)
     if args.json:
         document = {
@@ -451,12 +459,16 @@ def main(argv: Sequence[str] | None = None) -> int:
             "seed": args.seed,
             "clock": args.clock,
             "python": sys.version.split()[0],
+            "compiled_loops": kernels.available(),
+            "compile_s": compile_s,
             "skipped": skipped,
             "rows": rows,
         }
         print(json.dumps(document, indent=2))
     else:
         print_table(rows, args.repeats, args.seed)
+        loops = "on" if kernels.available() else "off (DBN_KERNELS=0 or no numba)"
+        print(f"compiled loops {loops}; readied in {compile_s:.2f} s before the first row")
         if skipped:
             print(f"skipped (module not present yet): {', '.join(skipped)}")
     return 0

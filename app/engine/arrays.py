@@ -41,6 +41,7 @@ import numpy.typing as npt
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import breadth_first_order, connected_components
 
+from app.engine import kernels
 from app.engine.coefficients import check_gamma, link_weights
 from app.engine.model import Behaviour, Goal, WorldState
 from app.engine.options import ConflictLimit, ConflictorFan, MaesOptions, Negative
@@ -340,11 +341,18 @@ class LinkPool:
 
         One dictionary look-up per true proposition (keys are interned,
         `model.normalise`; read in the state's insertion order); a proposition no
-        behaviour names goes to the spare last slot.
+        behaviour names goes to the spare last slot. Without OR entries or graded
+        observations, one compiled loop when `kernels.available()`.
         """
         size = len(state.keys)
+        true_index = np.fromiter(map(self.props.get, state, repeat(-1)), np.intp, size)
+        if not self.alternatives and not state.degrees and kernels.available():
+            truth, executable = kernels.activate(
+                true_index, self.proposition_slots, self.pre_owner, self.pre_prop, self.pre_rows
+            )
+            return ActiveState(self, state, truth, executable)
         truth = np.zeros(self.proposition_slots, dtype=np.bool_)
-        truth[np.fromiter(map(self.props.get, state, repeat(-1)), np.intp, size)] = True
+        truth[true_index] = True
         probed = truth.take(self.probe)
         pre_true = probed[: len(self.pre_prop)]
         degree: Floats | None = None
@@ -363,7 +371,7 @@ class LinkPool:
         else:  # every row true: the true rows of a behaviour are all its rows
             true_rows = np.bincount(self.pre_owner, weights=pre_true, minlength=count)
             executable = true_rows == self.pre_rows
-        return ActiveState(self, state, truth, executable, pre_true, probed, met, degree)
+        return ActiveState(self, state, truth, executable, met, degree, probed)
 
 
 @dataclass(frozen=True)
@@ -449,15 +457,26 @@ class ActiveState:
     """Per proposition: true in the state."""
     executable: Bools
     """Per behaviour: every precondition entry holds (§2.2.4.2.3)."""
-    pre_true: Bools
-    """Per precondition row: its proposition is true."""
-    probed: Bools
-    """`truth` at `LinkPool.probe`: the precondition, conflictor and predecessor rows."""
     entry_met: Bools | None = None
     """Per entry: one of its rows true (None when no behaviour has an OR entry: then a
     row's entry is met exactly when its proposition is true)."""
     degree: Floats | None = None
     """Per proposition: 1 true, d partly true, 0 false (None without graded observations)."""
+    gathered: Bools | None = None
+    """`probed`, when `LinkPool.activate` made it (the compiled loop does not)."""
+
+    @cached_property
+    def probed(self) -> Bools:
+        """`truth` at `LinkPool.probe`: the precondition, conflictor and predecessor rows."""
+        if self.gathered is not None:
+            return self.gathered
+        probed: Bools = self.truth.take(self.pool.probe)
+        return probed
+
+    @property
+    def pre_true(self) -> Bools:
+        """Per precondition row: its proposition is true."""
+        return self.probed[: len(self.pool.pre_prop)]
 
     def executable_names(self) -> frozenset[str]:
         """The names the executable mask picks, by its bytes (0 or 1 each): a third of
@@ -818,8 +837,10 @@ def _plain_plan(
     """`_make_plan` without OR entries or graded observations, in as few array
     operations as it takes (a decision's fixed cost): the masks are slices of one
     gather (`LinkPool.probe`), an unmet entry is a false row, t(e) is 1."""
+    static = _static(active.pool, params, options)
+    if kernels.available() and static.spread is not None and static.conflictor is not None:
+        return _compiled_plan(active, goals, params, options, static)
     pool, truth, probed = active.pool, active.truth, active.probed
-    static = _static(pool, params, options)
     rows, conflicts = len(pool.pre_prop), len(pool.conflictor.prop)
     env_on = probed[:rows]
     conflict_on = probed[rows : rows + conflicts]
@@ -858,6 +879,84 @@ def _plain_plan(
         conflict_on=conflict_on,
         c_coef=c_coef,
     )
+
+
+def _compiled_plan(
+    active: ActiveState,
+    goals: Mapping[str, Goal],
+    params: Parameters,
+    options: MaesOptions,
+    static: _Static,
+) -> ArrayPlan:
+    """`_plain_plan` in one compiled loop (`kernels.plan`), for coefficients fixed by the
+    behaviour set; the same masks and sums, in the same order."""
+    pool = active.pool
+    goal_rows = _goal_rows(pool, goals, params, options)
+    spread, conflictor = static.spread, static.conflictor
+    assert spread is not None and conflictor is not None
+    environment = static.environment
+    if static.environment_weight is not None:
+        environment = _weighted_environment(pool, static)
+    pred, con = pool.predecessor, pool.conflictor
+    (
+        external,
+        env,
+        env_on,
+        goal_on,
+        spread_on,
+        spread_weight,
+        conflict_on,
+        pair_coefficient,
+        pair_active,
+        mutual,
+    ) = kernels.plan(
+        active.truth,
+        active.executable,
+        pool.pre_owner,
+        pool.pre_prop,
+        environment,
+        goal_rows.receiver,
+        goal_rows.amount,
+        goal_rows.prop,
+        goal_rows.protected,
+        pred.target,
+        pred.prop,
+        spread,
+        con.prop,
+        conflictor,
+        pool.conflict_pair,
+        pool.pair_reverse,
+    )
+    if params.gamma == 0 and (spread_on.any() or conflict_on.any()):
+        check_gamma(params)
+    return ArrayPlan(
+        names=pool.names,
+        external=external,
+        environment=env,
+        environment_on=env_on,
+        goals=goal_rows,
+        goal_on=goal_on,
+        spread_on=spread_on,
+        spread_coefficient=spread,
+        spread_weight=spread_weight,
+        conflict_on=conflict_on,
+        link_coefficient=conflictor,
+        pair_coefficient=pair_coefficient,
+        pair_active=pair_active,
+        pair_mutual=mutual,
+    )
+
+
+def _weighted_environment(pool: LinkPool, static: _Static) -> Floats:
+    """φ·f(M)/N · w(A) per precondition row: what `_plain_plan` multiplies in two steps
+    ((e·on)·w equals (e·w)·on for on in {0, 1}), kept with the pool."""
+    key = ("weighted environment", id(static))
+    kept = pool.memo.get(key)
+    if kept is None or kept[0] is not static:
+        assert static.environment_weight is not None
+        kept = pool.memo[key] = (static, static.environment * static.environment_weight)
+    weighted: Floats = kept[1]
+    return weighted
 
 
 def _finish_plan(
@@ -1136,7 +1235,10 @@ def candidates(
         keep = active.executable[lifted] & (energy[lifted] + tolerance >= threshold)
         first = [(names[i], float(energy[i])) for i in lifted[keep].tolist()]
         energy[lifted] = -np.inf  # scanned first, above (a tie goes to them)
-    chosen = np.flatnonzero(active.executable & (energy + tolerance >= threshold))
+    if kernels.available():
+        chosen = kernels.above(energy, active.executable, threshold, tolerance)
+    else:
+        chosen = np.flatnonzero(active.executable & (energy + tolerance >= threshold))
     return first + [
         (names[i], e) for i, e in zip(chosen.tolist(), energy[chosen].tolist(), strict=True)
     ]
@@ -1159,6 +1261,34 @@ def spread_arrays(
     plan = plan_arrays(view, params, options)
     names = plan.names
     previous = activation_array(active.pool, activation)
+    if kernels.available():
+        pool, con = active.pool, active.pool.conflictor
+        family = pool.spread_family
+        new, taken = kernels.iterate(
+            previous,
+            plan.external,
+            family.source,
+            family.target,
+            plan.spread_weight,
+            pool.pair_source,
+            pool.pair_target,
+            plan.pair_coefficient,
+            plan.pair_mutual,
+            options.maes_conflicts,
+            options.conflict_limit is ConflictLimit.LINK,
+            con.source,
+            con.target,
+            plan.link_coefficient,
+            plan.conflict_on,
+            pool.conflict_pair,
+            options.negative is Negative.CLAMP,
+            options.normalise,
+            params.pi,
+        )
+        return SpreadStep(
+            activation=ArrayActivation(pool, new),
+            contributions=_Contributions(plan, pool, previous, taken),
+        )
     new = previous + plan.external
     family = active.pool.spread_family
     if len(family.source):

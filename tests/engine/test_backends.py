@@ -5,16 +5,19 @@ drawn, both backends give the same energies (to 1e-9, or 1e-12 relative where en
 grow without normalisation: only the order of summation differs), the same selected
 behaviour, the
 same contributions and the same links, decision after decision on changing states.
-Preconditions include OR entries (`{"any": [...]}`) and states partly true propositions
-(graded observations), so both backends also agree on (OR-1)–(OR-3) of `links`.
+The numpy backend runs both ways: with its compiled loops (`kernels`) and with array
+operations only. Preconditions include OR entries (`{"any": [...]}`) and states partly
+true propositions (graded observations), so both backends also agree on (OR-1)–(OR-3) of `links`.
 """
 
+import contextlib
 from typing import Any
 
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from app.engine import kernels
 from app.engine.model import AnyOf, Behaviour, Goal, Precondition, WorldState
 from app.engine.network import BehaviourNetwork, Parameters
 
@@ -94,9 +97,21 @@ def option_sets(draw: st.DrawFn, behaviours: list[Behaviour]) -> dict[str, Any]:
     return options
 
 
+@pytest.mark.parametrize("compiled", [True, False], ids=["compiled loops", "array operations"])
 @settings(max_examples=200, deadline=None)
 @given(data=st.data(), network=networks())
 def test_backends_when_random_network_and_options_then_same_energies_and_selection(
+    compiled: bool,
+    data: st.DataObject,
+    network: tuple[list[Behaviour], list[Goal], list[WorldState]],
+) -> None:
+    if compiled and not kernels.available():
+        pytest.skip("numba is not installed")
+    with contextlib.nullcontext() if compiled else kernels.disabled():
+        _same_as_reference(data, network)
+
+
+def _same_as_reference(
     data: st.DataObject, network: tuple[list[Behaviour], list[Goal], list[WorldState]]
 ) -> None:
     behaviours, goals, states = network
