@@ -116,9 +116,12 @@ from app.agent.symbolic import FIND, Keys, SymbolicModel
 from app.agent.tags import Clock, TagRejection, WirelessTagManager, parse_time, source_words
 from app.agent.traps import GUARDED_KINDS, MODELLED_KINDS, TrapGuard, Veto
 from app.agent.world_spec import WorldSpec
+from app.engine import kernels
 from app.engine.links import build_links
 from app.engine.model import Behaviour, Goal, Link, WorldState, normalise
 from app.engine.network import BehaviourNetwork, Decision
+from app.engine.options import Backend
+from app.engine.spreading import MAES_FAMILY
 from app.engine.vocabulary import GoalStatus
 from app.scenarios.build import behaviour_from_spec
 from app.scenarios.schema import ScenarioSpec
@@ -1271,6 +1274,15 @@ class Agent:
             return json.dumps(raw, separators=(",", ":"), ensure_ascii=False, default=str)
         except (RecursionError, ValueError, TypeError):
             return f"<tag data that cannot be written as JSON: {type(raw).__name__}>"
+
+    @property
+    def uses_compiled_loops(self) -> bool:
+        """Whether this agent's decisions run the numpy backend's compiled loops
+        (`app.engine.kernels`): a Maes-family strategy on the numpy backend."""
+        backend = str(self.engine_options.get("backend", Backend.NUMPY))
+        return (
+            self.spec.strategy in MAES_FAMILY and backend == Backend.NUMPY and kernels.available()
+        )
 
     def network(self) -> dict[str, Any]:
         """The network of the current world state: nodes (goal, behaviour, proposition), links."""

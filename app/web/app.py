@@ -4,8 +4,7 @@
 the GUI pages (`app.web.routes.pages`) and their static files at ``/static``. Its
 lifespan, in order: takes the robot's writer lock in the store (`app.store.lock`: a
 second service of the same robot on the same store refuses to start), opens the
-database engine, runs the Alembic migrations (the only source of the schema), readies
-the engine's compiled loops (`app.engine.kernels.warm`, off the event loop), builds
+database engine, runs the Alembic migrations (the only source of the schema), builds
 the broadcaster and the runner, which continues the robot's run in the store or starts
 a new one, and starts the runner's loop task; on shutdown it stops the loop (waiting
 for a tick in progress, then writing the agent's snapshot), ends every SSE stream,
@@ -33,7 +32,6 @@ from fastapi.staticfiles import StaticFiles
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from app import __version__
-from app.engine import kernels
 from app.settings import Settings, get_settings
 from app.store.db import make_engine, make_sessionmaker
 from app.store.lock import WriterLock, writer_lock
@@ -87,7 +85,6 @@ def create_app(
         engine = make_engine(settings.database_url)
         try:
             await asyncio.to_thread(upgrade, engine)
-            await asyncio.to_thread(kernels.warm)  # not on the loop at the first tick
             sessions = make_sessionmaker(engine)
             if not gate.open:
                 token_sha256, new = await asyncio.to_thread(resolve_token, settings, sessions)

@@ -30,6 +30,7 @@ from typing import Any, Protocol
 
 from sqlalchemy.orm import Session, sessionmaker
 
+from app.engine import kernels
 from app.scenarios.loader import builtin_names
 from app.scenarios.schema import ScenarioSpec
 from app.settings import Settings
@@ -236,6 +237,8 @@ class Runner:
     async def start(self) -> None:
         """Continue or start a run, then start the loop task."""
         self.adopt(await self.recorder.run(self.recorder.open_run))
+        if getattr(self.agent, "uses_compiled_loops", False):  # now, not on the loop
+            await asyncio.to_thread(kernels.warm)
         self._stop.clear()
         self._task = asyncio.create_task(self._loop(), name="dbn-runner")
         self._task.add_done_callback(self._loop_ended)

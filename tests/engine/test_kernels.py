@@ -145,3 +145,25 @@ def test_environment_switch_when_off_then_not_available() -> None:
             check=True,
         )
         assert result.stdout.strip() == expected
+
+
+@pytest.mark.parametrize(
+    ("overrides", "expected"),
+    [
+        ((), False),  # dbn-cake spreads with packets
+        (("strategy=maes",), True),
+        (("strategy=tyrrell",), True),
+        (("strategy=maes", "options.backend=python"), False),
+    ],
+)
+def test_agent_when_strategy_then_says_whether_it_uses_the_loops(
+    overrides: tuple[str, ...], expected: bool
+) -> None:
+    """What the service's runner reads to ready the loops before its first tick."""
+    from app.agent.agent import Agent
+    from app.scenarios.loader import load_scenario
+
+    agent = Agent(load_scenario("dbn-cake", overrides), seed=0)
+    assert agent.uses_compiled_loops is expected
+    with kernels.disabled():
+        assert agent.uses_compiled_loops is False
