@@ -55,6 +55,10 @@ Options the agent reads from the scenario's `options` (the rest go to the engine
   keeps the goal strength its parameters were fitted with (γ·s·m per goal link);
 - `planning` w (default 0, the pure network): the hybrid look-ahead of
   `app.agent.lookahead` adds w·γ·m'·2^(−k) to the k-th behaviour of each goal's plan;
+- `retry_planning` w_r (default 1; 0 off): a goal retried after it failed (table 3-1,
+  `app.agent.progress`) gets the same look-ahead with weight w_r while `planning` is 0,
+  so the network's first try stays the pure network and a goal it could not reach alone
+  is tried again along the known behaviours' plan (the books put down to free the hand);
 - `avoid_traps` (default true; the `-thesis` scenarios set it false): dead-end avoidance
   (`app.agent.traps`): an executable behaviour whose step would leave a goal taking part
   unreachable with the known behaviours is not selected this tick (tick key `avoided`);
@@ -138,6 +142,7 @@ AGENT_OPTIONS = frozenset(
         "relevance",
         "graded",
         "planning",
+        "retry_planning",
         "avoid_traps",
         "stuck_window",
         "failure_window",
@@ -419,6 +424,8 @@ class Agent:
             self.window, failure_window=None if failure is None else int(failure)
         )
         self.lookahead = Lookahead(self.planning)
+        retry = options.get("retry_planning")
+        self.retry_lookahead = Lookahead(1.0 if retry is None else float(retry))
         self.avoid_traps = bool(options.get("avoid_traps", True))
         self.guard = TrapGuard()
         self.avoided: list[Veto] = []
@@ -637,7 +644,8 @@ class Agent:
         state: WorldState,
         committed: list[str],
     ) -> Decision:
-        """The network's decision, with the look-ahead's bonus when `planning` > 0.
+        """The network's decision, with the look-ahead's bonus when `planning` > 0 (or,
+        with `retry_planning`, for the goals retried after failing).
 
         With a plan, commitment keeps only the behaviours that are a plan's next step, and
         a walk under way: the plan is the intention (otherwise arriving next to the
@@ -645,13 +653,18 @@ class Agent:
         a walk is not broken off because the plan changed while the map grew (that made
         the robot turn back and forth on dbn-cake)."""
         self.plans = []
-        if self.planning > 0 and goals:
+        lookahead, planned = self.lookahead, [g for g in goals if g.motivation > 0]
+        if self.planning <= 0:  # the look-ahead only for the goals retried after failing
+            lookahead = self.retry_lookahead
+            retried = {n for n, p in self.progress.goals.items() if p.failures}
+            planned = [g for g in planned if g.name in retried]
+        if lookahead.weight > 0 and planned:
             model = self.model(self.unvetoed)  # a vetoed step may be a later step of a plan
             explorers = [b.name for b in behaviours if (b.action or {}).get("type") == "explore"]
-            bonus, self.plans = self.lookahead.bonuses(
+            bonus, self.plans = lookahead.bonuses(
                 model,
                 state.keys,
-                [(g.name, g.condition, g.motivation) for g in goals if g.motivation > 0],
+                [(g.name, g.condition, g.motivation) for g in planned],
                 gamma=self.params.gamma,
                 explorers=explorers,
                 signature=self.knowledge(),

@@ -139,6 +139,13 @@ class OptionsSpec(BaseModel):
         description="w: hybrid look-ahead, w·γ·m'·2^(−k) to the k-th behaviour of each goal's "
         "plan over known behaviours (app.agent.lookahead); 0 = the pure network",
     )
+    retry_planning: StrictFloat | None = Field(
+        None,
+        ge=0,
+        allow_inf_nan=False,
+        description="w_r: the look-ahead's weight for a goal retried after it failed, while "
+        "planning is 0 (default 1; 0: a retried goal gets the pure network again)",
+    )
     avoid_traps: StrictBool | None = Field(
         None,
         description="dead-end avoidance: never select a behaviour whose step leaves a goal "

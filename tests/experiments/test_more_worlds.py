@@ -36,13 +36,18 @@ def test_one_battery_when_torch_fitted_then_clock_fails_and_kettle_still_boiled(
     assert "Ticking Clock" in summary["failed_goals"]
 
 
-def test_shelf_when_books_picked_up_early_then_the_look_ahead_puts_them_down() -> None:
-    """Seed 4 picks up the books before the low board is found and never puts them down
-    on the pure network (a known gap: README, "Three more"); the look-ahead's bonus
-    (`planning`) builds and fills the shelf."""
-    pure = run_grid(world("shelf-assembly"), ticks=400, seed=4)["summary"]
-    assert not pure["objective_completed"]
-    planned = run_grid(world("shelf-assembly", "options.planning=1"), ticks=None, seed=4)
-    assert planned["summary"]["objective_completed"]
-    selected = [t["selected"] for t in planned["ticks"]]
+def test_shelf_when_books_picked_up_early_then_the_retry_plans_them_down() -> None:
+    """Seed 4 picks up the books before the low board is found; the pure network never
+    puts them down, so both goals fail (`retry_planning=0`). Retried with the look-ahead
+    (`retry_planning`, default 1) the robot puts them down, builds and fills the shelf."""
+    pure = run_grid(world("shelf-assembly", "options.retry_planning=0"), ticks=400, seed=4)
+    assert not pure["summary"]["objective_completed"]
+    assert {"Build Shelf", "Shelve Books"} <= set(pure["summary"]["failed_goals"])
+    run = run_grid(world("shelf-assembly"), ticks=None, seed=4, stop="objective")
+    assert run["summary"]["objective_completed"]
+    selected = [t["selected"] for t in run["ticks"]]
+    failed_at = next(
+        i for i, t in enumerate(run["ticks"]) if "Build Shelf" in str(t["goal_changes"])
+    )
+    assert "Put down Books" in selected[failed_at:]
     assert selected.index("Screw Shelf") < selected.index("Fill Shelf")
