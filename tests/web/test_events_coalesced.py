@@ -196,7 +196,7 @@ async def test_coalesced_when_running_fast_then_far_fewer_ticks_and_the_newest_l
                     await events.until(lambda f: f.event == "clients" and f.data["count"] == 2)
                 started = time.monotonic()
                 await client.post(live.url("resume"), json={})
-                await full.until(lambda f: f.event == "tick" and f.data["tick"] >= 300)
+                reached = await full.until(lambda f: f.event == "tick" and f.data["tick"] >= 300)
                 await client.post(live.url("pause"), json={})
                 elapsed = time.monotonic() - started
                 paused = lambda f: f.event == "runner" and not f.data["running"]  # noqa: E731
@@ -208,7 +208,10 @@ async def test_coalesced_when_running_fast_then_far_fewer_ticks_and_the_newest_l
     # At most one per 100 ms, plus one before each other event.
     assert len(ticks) <= elapsed / 0.1 + len(others) + 2
     assert len(ticks) * 2 < 300
-    last_full = max(f.data["tick"] for f in everything if f.event == "tick")
+    # the pause may land before any tick after the one `until` read
+    last_full = max(
+        [reached.data["tick"]] + [f.data["tick"] for f in everything if f.event == "tick"]
+    )
     assert ticks[-1] == last_full  # flushed before the runner event that paused
 
 
