@@ -547,6 +547,9 @@ class _Static:
     """φ·f(M = #pre(A)) / N per precondition row (/ N when the rule divides by N)."""
     environment_weight: Floats | None
     """Per precondition row, its behaviour's `environment_weights` factor (None: all 1)."""
+    weighted_environment: Floats
+    """`environment` times `environment_weight` (what `kernels.plan` reads; (e·w)·on
+    equals the array path's (e·on)·w for on in {0, 1})."""
     spread: Floats | None
     """Predecessor rows, then successor rows."""
     successor: Floats
@@ -606,6 +609,7 @@ def _static_for(pool: LinkPool, params: Parameters, options: MaesOptions) -> _St
     result = _Static(
         environment=env,
         environment_weight=scale,
+        weighted_environment=env if scale is None else env * scale,
         spread=np.concatenate([p_coef, s_coef]) if p_coef is not None else None,
         successor=s_coef,
         conflictor=c_coef,
@@ -896,9 +900,6 @@ def _compiled_plan(
     goal_rows = _goal_rows(pool, goals, params, options)
     spread, conflictor = static.spread, static.conflictor
     assert spread is not None and conflictor is not None
-    environment = static.environment
-    if static.environment_weight is not None:
-        environment = _weighted_environment(pool, static)
     pred, con = pool.predecessor, pool.conflictor
     (
         external,
@@ -916,7 +917,7 @@ def _compiled_plan(
         active.executable,
         pool.pre_owner,
         pool.pre_prop,
-        environment,
+        static.weighted_environment,
         goal_rows.receiver,
         goal_rows.amount,
         goal_rows.prop,
@@ -947,18 +948,6 @@ def _compiled_plan(
         pair_active=pair_active,
         pair_mutual=mutual,
     )
-
-
-def _weighted_environment(pool: LinkPool, static: _Static) -> Floats:
-    """φ·f(M)/N · w(A) per precondition row: what `_plain_plan` multiplies in two steps
-    ((e·on)·w equals (e·w)·on for on in {0, 1}), kept with the pool."""
-    key = ("weighted environment", id(static))
-    kept = pool.memo.get(key)
-    if kept is None or kept[0] is not static:
-        assert static.environment_weight is not None
-        kept = pool.memo[key] = (static, static.environment * static.environment_weight)
-    weighted: Floats = kept[1]
-    return weighted
 
 
 def _finish_plan(

@@ -6,7 +6,6 @@ order); an iteration's energies differ only by the normalising total's summation
 
 import contextlib
 import os
-import random
 import subprocess
 import sys
 from pathlib import Path
@@ -18,6 +17,9 @@ from app.engine import kernels
 from app.engine.arrays import ArrayActivation, plan_arrays, spread_arrays
 from app.engine.model import Behaviour, Goal, WorldState
 from app.engine.network import BehaviourNetwork, Parameters
+from tests.engine.test_benchmark_networks import load_benchmark
+
+bench = load_benchmark()
 
 pytestmark = pytest.mark.skipif(not kernels.available(), reason="numba is not installed")
 
@@ -38,26 +40,16 @@ PLAN_FIELDS = (
 def _engine(
     options: dict[str, object], size: int = 300
 ) -> tuple[BehaviourNetwork, list[WorldState]]:
-    """A seeded random network of `size` behaviours over `size` propositions (1–4
-    preconditions, 1–3 added, 0–2 deleted), five goals, and four random states."""
-    rng = random.Random(3)
-    words = [f"p{i}" for i in range(size)]
-    behaviours = []
-    for i in range(size):
-        pre = rng.sample(words, rng.randint(1, 4))
-        add = rng.sample([w for w in words if w not in pre], rng.randint(1, 3))
-        delete = rng.sample([w for w in words if w not in add], rng.randint(0, 2))
-        behaviours.append(Behaviour(f"b{i}", tuple(pre), tuple(add), tuple(delete)))
-    goals = [Goal(f"g{i}", w, rng.uniform(0.5, 1.5)) for i, w in enumerate(rng.sample(words, 5))]
+    """`bench_decision`'s seeded random network of `size` behaviours and four fresh states."""
+    network = bench.random_network(size, 3)
     engine = BehaviourNetwork(
-        behaviours,
-        goals,
+        network.behaviours,
+        network.goals,
         strategy="maes",
         params=Parameters(max_iterations=1),
         options=options,
     )
-    states = [WorldState(w for w in words if rng.random() < 0.5) for _ in range(4)]
-    return engine, states
+    return engine, bench.fresh_states(network, 4, 5)
 
 
 @pytest.mark.parametrize(
