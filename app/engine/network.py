@@ -14,7 +14,8 @@ import random
 from collections import defaultdict
 from collections.abc import Callable, Collection, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from functools import partial
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from app.engine.links import Link, PropositionIndex, build_link_table, explicit_links
 from app.engine.model import Behaviour, Goal, WorldState
@@ -39,6 +40,8 @@ __all__ = [
     "Spreader",
 ]
 
+T = TypeVar("T")
+
 
 @dataclass(frozen=True)
 class Contribution:
@@ -52,19 +55,20 @@ class Contribution:
         return {"type": self.type.value, "source": self.source, "amount": self.amount}
 
 
-class LazyLinks(Sequence[Link]):
-    """A tuple of links made on first use (equal to any sequence of the same links)."""
+class LazyTuple(Sequence[T]):
+    """A tuple made on first use (equal to any sequence of the same items): a decision's
+    links and contributions, which the numpy backend computes only when read."""
 
-    __slots__ = ("_links", "_make")
+    __slots__ = ("_items", "_make")
 
-    def __init__(self, make: Callable[[], tuple[Link, ...]]) -> None:
-        self._make: Callable[[], tuple[Link, ...]] | None = make
-        self._links: tuple[Link, ...] = ()
+    def __init__(self, make: Callable[[], tuple[T, ...]]) -> None:
+        self._make: Callable[[], tuple[T, ...]] | None = make
+        self._items: tuple[T, ...] = ()
 
-    def _made(self) -> tuple[Link, ...]:
+    def _made(self) -> tuple[T, ...]:
         if self._make is not None:
-            self._links, self._make = self._make(), None
-        return self._links
+            self._items, self._make = self._make(), None
+        return self._items
 
     def __getitem__(self, index: Any) -> Any:
         return self._made()[index]
@@ -72,7 +76,7 @@ class LazyLinks(Sequence[Link]):
     def __len__(self) -> int:
         return len(self._made())
 
-    def __iter__(self) -> Iterator[Link]:
+    def __iter__(self) -> Iterator[T]:
         return iter(self._made())
 
     def __eq__(self, other: object) -> bool:
@@ -91,17 +95,20 @@ class Decision:
     """The outcome of one decision: who runs, everyone's energy, and why."""
 
     selected: str | None
-    energies: dict[str, float]
-    """Activation of every behaviour when the selection was made (before the reset)."""
+    energies: Mapping[str, float]
+    """Activation of every behaviour when the selection was made (before the reset), in
+    the network's order: a dict, or for the numpy backend the activation array read by
+    name (`arrays.ArrayActivation`, never written after it is made)."""
     links: Sequence[Link] = ()
-    """Every active link of the decision's state, goal-annotated: a `LazyLinks` made when
+    """Every active link of the decision's state, goal-annotated: a `LazyTuple` made when
     first read (the numpy backend spreads without link objects)."""
     executable: frozenset[str] = frozenset()
     threshold: float = 0.0
     """The threshold the selection was made at (after any lowering)."""
     iterations: int = 0
-    contributions: tuple[Contribution, ...] = ()
-    """The selected behaviour's largest energy contributions, largest magnitude first."""
+    contributions: Sequence[Contribution] = ()
+    """The selected behaviour's largest energy contributions, largest magnitude first (a
+    `LazyTuple`, ranked when first read)."""
     packet_totals: dict[str, float] | None = None
     committed: tuple[str, ...] = ()
     """Behaviours that competed with the commitment bonus (`options.commitment`)."""
@@ -113,7 +120,7 @@ class Decision:
     def as_dict(self) -> dict[str, object]:
         return {
             "selected": self.selected,
-            "energies": self.energies,
+            "energies": dict(self.energies),
             "executable": sorted(self.executable),
             "threshold": self.threshold,
             "iterations": self.iterations,
@@ -278,21 +285,16 @@ class BehaviourNetwork:
                 forced=forced,
                 banned=banned,
             )
-        contributions: tuple[Contribution, ...] = ()
+        contributions: Sequence[Contribution] = ()
         if selected is not None:
-            totals: dict[tuple[LinkType, str], float] = defaultdict(float)
-            for contributions_of_step in history:
-                for key, amount in contributions_of_step.get(selected, {}).items():
-                    totals[key] += amount
-            ranked = sorted(totals.items(), key=lambda kv: (-abs(kv[1]), kv[0]))
-            contributions = tuple(
-                Contribution(t, s, a) for (t, s), a in ranked[: self.contribution_count]
+            contributions = LazyTuple(
+                partial(_largest_contributions, history, selected, self.contribution_count)
             )
             self.activation = self._reset(selected, view)
         return Decision(
             selected=selected,
             energies=energies,
-            links=LazyLinks(lambda: view.links),
+            links=LazyTuple(lambda: view.links),
             executable=view.executable,
             threshold=threshold,
             iterations=iterations,
@@ -336,12 +338,12 @@ class BehaviourNetwork:
             found = [(name, energy) for name, energy in found if name not in banned]
         return bonus, choose(found, threshold)
 
-    def _energies(self, view: NetworkView) -> dict[str, float]:
+    def _energies(self, view: NetworkView) -> Mapping[str, float]:
         if view.arrays is not None:
             from app.engine.arrays import ArrayActivation
 
             if isinstance(self.activation, ArrayActivation):
-                return self.activation.as_dict()
+                return self.activation
         return {name: self.activation.get(name, 0.0) for name in view.order}
 
     def _reset(self, selected: str, view: NetworkView) -> Mapping[str, float]:
@@ -381,3 +383,16 @@ class BehaviourNetwork:
                     seen.add(node)
                     names.append(node)
         return names
+
+
+def _largest_contributions(
+    history: Sequence[Contributions], selected: str, count: int
+) -> tuple[Contribution, ...]:
+    """The `count` largest of what each link brought `selected`, summed over the decision's
+    iterations; largest magnitude first, ties by (type, source)."""
+    totals: dict[tuple[LinkType, str], float] = defaultdict(float)
+    for contributions_of_step in history:
+        for key, amount in contributions_of_step.get(selected, {}).items():
+            totals[key] += amount
+    ranked = sorted(totals.items(), key=lambda kv: (-abs(kv[1]), kv[0]))
+    return tuple(Contribution(t, s, a) for (t, s), a in ranked[:count])

@@ -53,7 +53,7 @@ def run_closed_world(
             {
                 "tick": tick,
                 "selected": decision.selected,
-                "energies": decision.energies,
+                "energies": dict(decision.energies),
                 "state": state.names(),
                 "threshold": decision.threshold,
                 "iterations": decision.iterations,
