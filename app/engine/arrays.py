@@ -31,9 +31,9 @@ from __future__ import annotations
 
 import threading
 from collections import OrderedDict
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cached_property, partial
 from itertools import chain, compress, count, repeat
 from operator import attrgetter, is_, itemgetter
 from typing import Any
@@ -843,9 +843,10 @@ def _plain_plan(
     """`_make_plan` without OR entries or graded observations, in as few array
     operations as it takes (a decision's fixed cost): the masks are slices of one
     gather (`LinkPool.probe`), an unmet entry is a false row, t(e) is 1."""
+    compiled = _compiled_inputs(active, goals, params, options)
+    if compiled is not None:
+        return _compiled_plan(active, *compiled, params)
     static = _static(active.pool, params, options)
-    if kernels.available() and static.spread is not None and static.conflictor is not None:
-        return _compiled_plan(active, goals, params, options, static)
     pool, truth, probed = active.pool, active.truth, active.probed
     rows, conflicts = len(pool.pre_prop), len(pool.conflictor.prop)
     env_on = probed[:rows]
@@ -887,17 +888,26 @@ def _plain_plan(
     )
 
 
+def _compiled_inputs(
+    active: ActiveState, goals: Mapping[str, Goal], params: Parameters, options: MaesOptions
+) -> tuple[_GoalRows, _Static] | None:
+    """The goal rows and coefficients the compiled loops read, when they take this state
+    and these options (no OR entries, no graded observations, coefficients fixed by the
+    behaviour set), else None."""
+    if active.entry_met is not None or active.degree is not None or not kernels.available():
+        return None
+    static = _static(active.pool, params, options)
+    if static.spread is None or static.conflictor is None:
+        return None
+    return _goal_rows(active.pool, goals, params, options), static
+
+
 def _compiled_plan(
-    active: ActiveState,
-    goals: Mapping[str, Goal],
-    params: Parameters,
-    options: MaesOptions,
-    static: _Static,
+    active: ActiveState, goal_rows: _GoalRows, static: _Static, params: Parameters
 ) -> ArrayPlan:
-    """`_plain_plan` in one compiled loop (`kernels.plan`), for coefficients fixed by the
-    behaviour set; the same masks and sums, in the same order."""
+    """`_plain_plan` in one compiled loop (`kernels.plan`); the same masks and sums, in
+    the same order."""
     pool = active.pool
-    goal_rows = _goal_rows(pool, goals, params, options)
     spread, conflictor = static.spread, static.conflictor
     assert spread is not None and conflictor is not None
     pred, con = pool.predecessor, pool.conflictor
@@ -933,7 +943,7 @@ def _compiled_plan(
     if params.gamma == 0 and (spread_on.any() or conflict_on.any()):
         check_gamma(params)
     return ArrayPlan(
-        names=pool.names,
+        names=active.pool.names,
         external=external,
         environment=env,
         environment_on=env_on,
@@ -1079,9 +1089,15 @@ def _adjacency(source: Ints, target: Ints, size: int) -> Any:
 class _Contributions(Mapping[str, Mapping[tuple[LinkType, str], float]]):
     """target → (link type, source) → amount of one iteration, worked out on request."""
 
-    def __init__(self, plan: ArrayPlan, pool: LinkPool, previous: Floats, taken: Floats) -> None:
-        self._plan, self._pool = plan, pool
+    def __init__(
+        self, plan: Callable[[], ArrayPlan], pool: LinkPool, previous: Floats, taken: Floats
+    ) -> None:
+        self._make_plan, self._pool = plan, pool
         self._previous, self._taken = previous, taken
+
+    @cached_property
+    def _plan(self) -> ArrayPlan:
+        return self._make_plan()
 
     def __getitem__(self, target: str) -> Mapping[tuple[LinkType, str], float]:
         pool = self._pool
@@ -1247,14 +1263,58 @@ def spread_arrays(
     params: Parameters,
     options: MaesOptions,
 ) -> SpreadStep:
-    """One iteration of `spreading.maes.spread_with_rule` on arrays (module docstring)."""
+    """One iteration of `spreading.maes.spread_with_rule` on arrays (module docstring).
+
+    Where the compiled loops take the state (`_compiled_inputs`) and γ ≠ 0, one
+    `kernels.step`: the plan stays inside it and is made as arrays only when the
+    contributions are read.
+    """
     active: ActiveState = view.arrays
+    pool, con = active.pool, active.pool.conflictor
+    family = pool.spread_family
+    previous = activation_array(pool, activation)
+    compiled = None if params.gamma == 0 else _compiled_inputs(active, view.goals, params, options)
+    if compiled is not None:
+        goal_rows, static = compiled
+        pred = pool.predecessor
+        new, taken = kernels.step(
+            active.truth,
+            active.executable,
+            pool.pre_owner,
+            pool.pre_prop,
+            static.weighted_environment,
+            goal_rows.receiver,
+            goal_rows.amount,
+            goal_rows.prop,
+            goal_rows.protected,
+            pred.source,
+            pred.target,
+            pred.prop,
+            static.spread,
+            con.prop,
+            con.source,
+            con.target,
+            static.conflictor,
+            pool.conflict_pair,
+            pool.pair_source,
+            pool.pair_target,
+            pool.pair_reverse,
+            previous,
+            options.maes_conflicts,
+            options.conflict_limit is ConflictLimit.LINK,
+            options.negative is Negative.CLAMP,
+            options.normalise,
+            params.pi,
+        )
+        return SpreadStep(
+            activation=ArrayActivation(pool, new),
+            contributions=_Contributions(
+                partial(plan_arrays, view, params, options), pool, previous, taken
+            ),
+        )
     plan = plan_arrays(view, params, options)
     names = plan.names
-    previous = activation_array(active.pool, activation)
     if kernels.available():
-        pool, con = active.pool, active.pool.conflictor
-        family = pool.spread_family
         new, taken = kernels.iterate(
             previous,
             plan.external,
@@ -1278,7 +1338,7 @@ def spread_arrays(
         )
         return SpreadStep(
             activation=ArrayActivation(pool, new),
-            contributions=_Contributions(plan, pool, previous, taken),
+            contributions=_Contributions(lambda: plan, pool, previous, taken),
         )
     new = previous + plan.external
     family = active.pool.spread_family
@@ -1295,7 +1355,7 @@ def spread_arrays(
             new = new * (params.pi * len(new) / total)
     return SpreadStep(
         activation=ArrayActivation(active.pool, new),
-        contributions=_Contributions(plan, active.pool, previous, taken),
+        contributions=_Contributions(lambda: plan, active.pool, previous, taken),
     )
 
 

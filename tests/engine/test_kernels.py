@@ -96,6 +96,55 @@ def test_plan_and_iteration_when_compiled_then_equal_to_array_operations(
         )
 
 
+@pytest.mark.parametrize(
+    "options",
+    [
+        {},
+        {"negative_activation": "clamp", "conflict_limit": "link"},
+        {"conflict_rule": "plain", "normalise": False, "conflictor_n": "all"},
+    ],
+)
+def test_step_when_plan_kept_inside_then_equal_to_iterate_on_the_plan_bit_for_bit(
+    options: dict[str, object],
+) -> None:
+    """`kernels.step` (what `spread_arrays` calls) and `kernels.iterate` on `kernels.plan`'s
+    arrays: the same activation and the same taken per pair, to the last bit."""
+    engine, states = _engine(options)
+    params, opts = engine.params, engine.spread_options
+    rng = np.random.default_rng(1)
+    for state in states:
+        view = engine.view(state)
+        pool = view.arrays.pool
+        previous = rng.normal(0.0, 30.0, len(pool.names))
+        stepped = spread_arrays(view, ArrayActivation(pool, previous), params, opts)
+        plan = plan_arrays(view, params, opts)
+        family, con = pool.spread_family, pool.conflictor
+        new, taken = kernels.iterate(
+            previous,
+            plan.external,
+            family.source,
+            family.target,
+            plan.spread_weight,
+            pool.pair_source,
+            pool.pair_target,
+            plan.pair_coefficient,
+            plan.pair_mutual,
+            opts.maes_conflicts,
+            opts.conflict_limit.value == "link",
+            con.source,
+            con.target,
+            plan.link_coefficient,
+            plan.conflict_on,
+            pool.conflict_pair,
+            opts.negative.value == "clamp",
+            opts.normalise,
+            params.pi,
+        )
+        assert np.array_equal(stepped.activation.array, new)
+        assert np.array_equal(stepped.contributions._taken, taken)
+        assert np.count_nonzero(taken) > 0
+
+
 def test_decide_when_compiled_then_same_selection_and_energies_as_array_operations() -> None:
     engine, states = _engine({}, size=200)
     other, _ = _engine({}, size=200)
@@ -121,7 +170,7 @@ def test_kernels_when_behaviour_without_lists_then_decides() -> None:
 
 def test_warm_when_called_then_every_loop_ready() -> None:
     kernels.warm()
-    assert {"_activate", "_plan", "_iterate", "_above"} <= set(kernels._compiled)
+    assert set(kernels.compiled()) == {"activate", "plan", "iterate", "step", "above"}
 
 
 def test_environment_switch_when_off_then_not_available() -> None:
