@@ -47,6 +47,7 @@ from app.engine import kernels
 from app.engine.coefficients import check_gamma, link_weights
 from app.engine.model import Behaviour, Goal, WorldState
 from app.engine.options import ConflictLimit, ConflictorFan, MaesOptions, Negative
+from app.engine.selection import choose
 from app.engine.view import NetworkView, Parameters, SpreadStep
 from app.engine.vocabulary import Division, GoalCount, LinkType
 
@@ -270,6 +271,12 @@ class LinkPool:
         """Per behaviour, its first precondition row (a behaviour's rows are contiguous)."""
         start: Ints = np.cumsum(self.pre_rows) - self.pre_rows
         return start
+
+    @cached_property
+    def zero_activation(self) -> Floats:
+        """Activation 0 for every behaviour: what a decision from zero reads (shared, so
+        never written: every step makes a new array)."""
+        return np.zeros(len(self.names))
 
     @cached_property
     def zero_energies(self) -> dict[str, float]:
@@ -1212,7 +1219,7 @@ def activation_array(pool: LinkPool, activation: Mapping[str, float]) -> Floats:
     if isinstance(activation, ArrayActivation) and activation.pool is pool:
         return activation.array
     if not activation:
-        return np.zeros(len(pool.names))
+        return pool.zero_activation
     get = activation.get
     names = pool.names
     return np.fromiter((get(name, 0.0) for name in names), dtype=np.float64, count=len(names))
@@ -1249,6 +1256,20 @@ def candidates(
     return first + [
         (names[i], e) for i, e in zip(chosen.tolist(), energy[chosen].tolist(), strict=True)
     ]
+
+
+def best_executable(
+    active: ActiveState, activation: Mapping[str, float], threshold: float, *, tolerance: float
+) -> str | None:
+    """`selection.choose` over `candidates` without a commitment bonus: the first
+    executable behaviour in declaration order with the highest energy at or above the
+    threshold (one compiled scan, the winner's name the only object made)."""
+    energy = activation_array(active.pool, activation)
+    if kernels.available():
+        position = int(kernels.best(energy, active.executable, threshold, tolerance))
+        return None if position < 0 else active.pool.names[position]
+    found = candidates(active, activation, threshold, committed=(), bonus=0.0, tolerance=tolerance)
+    return choose(found, threshold)
 
 
 def largest_executable(active: ActiveState, activation: Mapping[str, float]) -> float:

@@ -12,6 +12,8 @@ the pool's rows, compiled once per machine (numba's cache, next to this file):
   external input e per behaviour, the conflictor pairs' coefficients and mutual pairs);
 - `iterate`: α' = α + e + Σ_spread c·α(source) − Σ_pair taken, then the clamp and
   norm_π of `spreading.maes.spread_with_rule`;
+- `above` and `best`: the selection's scan (every executable behaviour at the threshold,
+  or only `selection.choose`'s pick when no commitment bonus applies);
 - `step`: `plan` then `iterate` in one call, without the plan's row arrays (a decision's
   iterations; the plan is made as arrays only for what reads it: contributions, the
   decision record).
@@ -84,7 +86,7 @@ def compiled() -> list[str]:
     module = _loops() if _loaded else None
     if module is None:
         return []
-    names = ("activate", "plan", "iterate", "step", "above")
+    names = ("activate", "plan", "iterate", "step", "above", "best")
     return [name for name in names if getattr(module, name).signatures]
 
 
@@ -101,6 +103,7 @@ plan = _call("plan")
 iterate = _call("iterate")
 step = _call("step")
 above = _call("above")
+best = _call("best")
 
 
 def warm() -> None:
@@ -173,3 +176,4 @@ def warm() -> None:
         20.0,
     )
     above(made[0], executable, 0.0, 0.0)
+    best(made[0], executable, 0.0, 0.0)

@@ -243,6 +243,22 @@ def above(energy, executable, threshold, tolerance):
 
 
 @njit(cache=True, nogil=True)
+def best(energy, executable, threshold, tolerance):
+    """Position of `selection.choose`'s pick among the executable behaviours (-1: none):
+    in order, energy + tolerance ≥ threshold, and above the best so far by more than
+    the tolerance (a tie goes to the earlier)."""
+    chosen = -1
+    best_energy = -np.inf
+    for b in range(energy.shape[0]):
+        if not executable[b]:
+            continue
+        e = energy[b]
+        if e + tolerance >= threshold and e > best_energy + tolerance:
+            chosen, best_energy = b, e
+    return chosen
+
+
+@njit(cache=True, nogil=True)
 def step(  # noqa: PLR0917 - numba takes positional arrays
     truth,
     executable,

@@ -319,13 +319,15 @@ class BehaviourNetwork:
         if active is None:
             bonus = commitment_bonus(view, self.activation, committed, strength)
             return bonus, select(view, self.activation, threshold, committed, bonus, banned=banned)
-        from app.engine.arrays import candidates, largest_executable
+        from app.engine.arrays import best_executable, candidates, largest_executable
 
         bonus = (
             strength * largest_executable(active, self.activation)
             if strength > 0 and committed
             else 0.0
         )
+        if not bonus and not banned:
+            return 0.0, best_executable(active, self.activation, threshold, tolerance=TIE_TOLERANCE)
         found = candidates(
             active,
             self.activation,

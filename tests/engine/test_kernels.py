@@ -14,9 +14,16 @@ import numpy as np
 import pytest
 
 from app.engine import kernels
-from app.engine.arrays import ArrayActivation, plan_arrays, spread_arrays
+from app.engine.arrays import (
+    ArrayActivation,
+    best_executable,
+    candidates,
+    plan_arrays,
+    spread_arrays,
+)
 from app.engine.model import Behaviour, Goal, WorldState
 from app.engine.network import BehaviourNetwork, Parameters
+from app.engine.selection import TIE_TOLERANCE, choose
 from tests.engine.test_benchmark_networks import load_benchmark
 
 bench = load_benchmark()
@@ -170,7 +177,7 @@ def test_kernels_when_behaviour_without_lists_then_decides() -> None:
 
 def test_warm_when_called_then_every_loop_ready() -> None:
     kernels.warm()
-    assert set(kernels.compiled()) == {"activate", "plan", "iterate", "step", "above"}
+    assert set(kernels.compiled()) == {"activate", "plan", "iterate", "step", "above", "best"}
 
 
 def test_environment_switch_when_off_then_not_available() -> None:
@@ -208,3 +215,31 @@ def test_agent_when_strategy_then_says_whether_it_uses_the_loops(
     assert agent.uses_compiled_loops is expected
     with kernels.disabled():
         assert agent.uses_compiled_loops is False
+
+
+def test_best_when_ties_and_threshold_then_same_pick_as_choose_over_candidates() -> None:
+    """`arrays.best_executable` (one compiled scan) and `selection.choose` over
+    `arrays.candidates` pick the same behaviour, ties within the tolerance included."""
+    engine, states = _engine({}, size=120)
+    rng = np.random.default_rng(4)
+    for state in states:
+        view = engine.view(state)
+        active = view.arrays
+        pool = active.pool
+        for _ in range(50):
+            energy = rng.choice([0.0, 5.0, 5.0 + TIE_TOLERANCE / 2, 7.0, -1.0], len(pool.names))
+            energy += rng.normal(0.0, 1e-3, len(energy)) * rng.integers(0, 2, len(energy))
+            activation = ArrayActivation(pool, energy)
+            threshold = float(rng.choice([0.0, 5.0, 6.9, 100.0]))
+            found = candidates(
+                active, activation, threshold, committed=(), bonus=0.0, tolerance=TIE_TOLERANCE
+            )
+            expected = choose(found, threshold)
+            assert best_executable(active, activation, threshold, tolerance=TIE_TOLERANCE) == (
+                expected
+            )
+            with kernels.disabled():
+                assert (
+                    best_executable(active, activation, threshold, tolerance=TIE_TOLERANCE)
+                    == expected
+                )
