@@ -6,12 +6,14 @@ Run from the project root:
 
 On `bench_decision`'s network, each repeat takes a fresh state and walks through the
 parts of `BehaviourNetwork.decide` one by one, timing each: the view (the state's truth
-vector and executable behaviours), the plan (which links the state makes), the
-iteration, the selection, the energies dictionary and the selected behaviour's
-contributions. Repeats alternate between warm (the same parts just ran on another
-state) and cold (right after one `maes/python` decision on the state, as in
-`bench_decision`'s interleaved rows); medians in µs. Beside them, the baseline pass of
-`bench_decision` (one dictionary read per active link) in the same two conditions.
+vector and executable behaviours), the iteration (with the compiled loops one
+`kernels.step`, its plan kept inside), the selection; then what a decision makes only
+when it is read: the energies as a dictionary, the plan's arrays and the selected
+behaviour's contributions (which read the plan). Repeats alternate between warm (the
+same parts just ran on another state) and cold (right after one `maes/python` decision
+on the state, as in `bench_decision`'s interleaved rows); medians in µs. Beside them, the
+baseline pass of `bench_decision` (one dictionary read per active link) in the same two
+conditions.
 """
 
 from __future__ import annotations
@@ -24,10 +26,12 @@ from collections import defaultdict
 from app.engine import kernels
 from app.engine.arrays import plan_arrays, spread_arrays
 from app.engine.links import build_links
-from app.engine.network import BehaviourNetwork, Parameters
+from app.engine.network import BehaviourNetwork, Parameters, energy_dict
 from benchmarks.bench_decision import fresh_states, random_network, time_baseline
 
-PARTS = ("view", "plan", "iteration", "selection", "energies", "contributions")
+PARTS = ("view", "iteration", "selection")
+ON_REQUEST = ("energies dict", "plan", "contributions")
+"""Parts a decision makes only when something reads them (not in "decision")."""
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -71,21 +75,21 @@ def main(argv: list[str] | None = None) -> int:
         marks = [clock()]
         view = fast.view(state)
         marks.append(clock())
-        plan_arrays(view, fast.params, fast.spread_options)
-        marks.append(clock())
         step = spread_arrays(view, {}, fast.params, fast.spread_options)
         fast.activation = step.activation
         marks.append(clock())
         _bonus, selected = fast._select(view, fast.params.theta, (), 0.0)
         marks.append(clock())
-        fast._energies(view)
+        energy_dict(fast._energies(view))
+        marks.append(clock())
+        plan_arrays(view, fast.params, fast.spread_options)
         marks.append(clock())
         if selected is not None:
             step.contributions.get(selected)
         marks.append(clock())
-        for part, start, end in zip(PARTS, marks, marks[1:], strict=False):
+        for part, start, end in zip((*PARTS, *ON_REQUEST), marks, marks[1:], strict=False):
             times[condition, part].append(end - start)
-        times[condition, "all parts"].append(marks[-1] - marks[0])
+        times[condition, "decision"].append(marks[len(PARTS)] - marks[0])
         if condition == "cold":
             python.activation = {}
             python.decide(state)
@@ -96,7 +100,7 @@ def main(argv: list[str] | None = None) -> int:
         f"of {args.repeats // 2} repeats each, warm and right after a maes/python decision"
     )
     print(f"{'part':<16}{'warm':>10}{'cold':>10}{'cold/warm':>11}")
-    for part in (*PARTS, "all parts", "baseline"):
+    for part in (*PARTS, "decision", *ON_REQUEST, "baseline"):
         warm = statistics.median(times["warm", part]) * 1e6
         cold = statistics.median(times["cold", part]) * 1e6
         print(f"{part:<16}{warm:>10.1f}{cold:>10.1f}{cold / warm if warm else 0:>10.1f}×")

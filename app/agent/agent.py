@@ -541,7 +541,7 @@ class Agent:
             seen = self._graded(state) if self.graded else state
             decision = self._decide(network, behaviours, goals, seen, committed)
             self.activation = dict(network.activation)
-            self.energies = dict(decision.energies)
+            self.energies = dict(decision.energy_dict)
         else:
             decision, refused = self._chosen(choice, behaviours, state)
         if self.hierarchy.networks and decision.selected is not None:
@@ -581,7 +581,7 @@ class Agent:
         tick = TickResult(
             tick=now,
             selected=decision.selected,
-            energies=dict(decision.energies),
+            energies=dict(decision.energy_dict),
             position=result.state.robot,
             path=result.state.path,
             state=tuple(state.names()),

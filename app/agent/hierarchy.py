@@ -364,7 +364,7 @@ class Hierarchy:
             committed = committed_behaviours(level.intention, behaviours, state, by_name.get)
         decision = network.decide(state, committed=committed)
         level.activation = dict(network.activation)
-        level.energies = dict(decision.energies)
+        level.energies = dict(decision.energy_dict)
         blocked = self._stuck(path, behaviours, state)
         selected = fallback(decision, blocked, [b.name for b in behaviours])
         level.selected = selected
@@ -372,7 +372,7 @@ class Hierarchy:
             path=path,
             goals=tuple(g.name for g in goals),
             selected=selected,
-            energies=dict(decision.energies),
+            energies=dict(decision.energy_dict),
             executable=decision.executable,
             committed=decision.committed,
             blocked=tuple(sorted(blocked)),
@@ -595,7 +595,7 @@ def fallback(decision: Decision, blocked: set[str], order: Sequence[str]) -> str
     if decision.selected is not None and decision.selected not in blocked:
         return decision.selected
     names = (n for n in order if n in decision.executable and n not in blocked)
-    ranked = competitors(names, decision.energies, decision.committed, decision.bonus)
+    ranked = competitors(names, decision.energy_dict, decision.committed, decision.bonus)
     return choose(ranked, float("-inf"))
 
 

@@ -14,7 +14,7 @@ import random
 from collections import defaultdict
 from collections.abc import Callable, Collection, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
-from functools import partial
+from functools import cached_property, partial
 from typing import TYPE_CHECKING, Any, TypeVar
 
 from app.engine.links import Link, PropositionIndex, build_link_table, explicit_links
@@ -117,10 +117,15 @@ class Decision:
     record: DecisionRecord | None = None
     """The full account (`app.engine.record`), when `decide` was asked for it."""
 
+    @cached_property
+    def energy_dict(self) -> dict[str, float]:
+        """`energies` as a dict, made on first read (`energy_dict`)."""
+        return energy_dict(self.energies)
+
     def as_dict(self) -> dict[str, object]:
         return {
             "selected": self.selected,
-            "energies": dict(self.energies),
+            "energies": dict(self.energy_dict),
             "executable": sorted(self.executable),
             "threshold": self.threshold,
             "iterations": self.iterations,
@@ -273,6 +278,7 @@ class BehaviourNetwork:
         energies = self._energies(view)
         explained = None
         if trace is not None:
+            energies = energy_dict(energies)
             explained = decision_record(
                 order=view.order,
                 energies=energies,
@@ -398,3 +404,13 @@ def _largest_contributions(
             totals[key] += amount
     ranked = sorted(totals.items(), key=lambda kv: (-abs(kv[1]), kv[0]))
     return tuple(Contribution(t, s, a) for (t, s), a in ranked[:count])
+
+
+def energy_dict(energies: Mapping[str, float]) -> dict[str, float]:
+    """name → energy as a dict: for the numpy backend's activation one pass over the
+    array (`arrays.ArrayActivation.as_dict`), not one look-up per name."""
+    from app.engine.arrays import ArrayActivation
+
+    if isinstance(energies, ArrayActivation):
+        return energies.as_dict()
+    return dict(energies)

@@ -53,7 +53,7 @@ def run_closed_world(
             {
                 "tick": tick,
                 "selected": decision.selected,
-                "energies": dict(decision.energies),
+                "energies": dict(decision.energy_dict),
                 "state": state.names(),
                 "threshold": decision.threshold,
                 "iterations": decision.iterations,
