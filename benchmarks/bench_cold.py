@@ -9,8 +9,9 @@ right after one of two kinds of other work: allocating and dropping 200 000 smal
 (about what one `maes/python` decision at 1 000 behaviours does to memory) or one
 `maes/python` decision itself on a fresh state (`bench_decision`'s network at 1 000
 behaviours). Medians of interleaved repeats, in µs, and the ratio to warm. The operations
-are what a numpy decision is made of (a small `np.zeros`, a gather, 500 dictionary reads)
-and `bench_decision`'s baseline (a dictionary read per link).
+are what a numpy decision is made of (a call into the compiled loops that does nothing,
+two different ones, a small `np.zeros`, a gather, 500 dictionary reads) and
+`bench_decision`'s baseline (a dictionary read per link).
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from app.engine import kernels
 from app.engine.network import BehaviourNetwork, Parameters
 from benchmarks.bench_decision import fresh_states, random_network, time_baseline
 
@@ -60,7 +62,14 @@ def main(argv: list[str] | None = None) -> int:
         python.activation = {}
         python.decide(states[1 + next(counter) % args.repeats])
 
+    kernels.warm()
+    one, no = np.zeros(1), np.zeros(1, np.bool_)
     operations: dict[str, Callable[[], Any]] = {
+        "compiled call (no work)": lambda: kernels.best(one, no, 0.0, 0.0),
+        "two compiled calls": lambda: (
+            kernels.best(one, no, 0.0, 0.0),
+            kernels.above(one, no, 0.0, 0.0),
+        ),
         "np.zeros(1000, bool)": lambda: np.zeros(1000, np.bool_),
         "gather of 10 000": lambda: source.take(index),
         "500 dict reads": lambda: [energy.get(k) for k in keys],

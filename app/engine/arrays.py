@@ -19,8 +19,10 @@ and environment and conflictor rows are divided by t(e), the entry's rows giving
 Graded observations multiply an environment row by its proposition's degree. Without
 either (the usual case) a plan is `_plain_plan`: every mask is a slice of one gather of
 the truth vector (`LinkPool.probe`), or, when the rule's coefficients are fixed by the
-behaviour set, one compiled loop (`kernels`, numba); `kernels.iterate` is any plan's
-iteration, `kernels.above` the selection's scan. G of MAX(M, G) (eq. (4)/(5), `goal_division`)
+behaviour set, one compiled loop (`kernels`, numba); there an iteration is one
+`kernels.step` with the plan kept inside it (the plan's arrays are made when the
+contributions are read), `kernels.iterate` is any other plan's iteration, and
+`kernels.best` / `kernels.above` the selection's scan. G of MAX(M, G) (eq. (4)/(5), `goal_division`)
 comes from scipy's graph routines (`_goal_counts`). Link
 objects are made only when something reads them (`NetworkView.links`,
 `Decision.links`). The numbers are those of the python reference (`spreading.maes`) up

@@ -4,8 +4,10 @@ A plain decision (no OR entries, no graded observations, coefficients fixed by t
 behaviour set: `maes`, `tyrrell`) is about thirty small array operations in numpy. Each
 pays numpy's dispatch, and right after other work (the simulator's tick, another
 network) each pays it with cold caches: at 1 000 behaviours that fixed cost is most of a
-decision (README, "Warm and cold caches"). Here the same arithmetic is three loops over
-the pool's rows, compiled once per machine (numba's cache, next to this file):
+decision (README, "Warm and cold caches"). Here the same arithmetic is a few loops over
+the pool's rows, compiled once per machine (numba's cache, next to `app/engine/loops.py`),
+and a decision from a state makes three calls (`activate`, `step`, `best`): right after
+other work even a call's first entry into numba costs tens of µs (README, "sixth pass"):
 
 - `activate`: the truth vector of a state and the executable behaviours;
 - `plan`: the masks and sums of `arrays.ArrayPlan` (which links the state makes, the
