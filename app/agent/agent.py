@@ -154,6 +154,9 @@ AGENT_OPTIONS = frozenset(
 )
 """Scenario options read by the agent and not passed to the engine."""
 SNAPSHOT_VERSION = 1
+READS_AGAIN = 3
+"""How many unreadable contents of one tag send the robot back to read it again
+(`World.read_again`); a tag that never reads is then left, its rejection shown."""
 RETRY_LIMIT = 3
 """Failed actions in a row after which the commitment to the failing intention ends."""
 
@@ -940,6 +943,8 @@ class Agent:
                 assert reading.rejection is not None
                 log.warning("tag of %s rejected: %s", obj, reading.rejection.reason)
                 rejected.append(reading.rejection)
+                if reading.unreadable and self.tags.failed_reads.get(obj, 0) <= READS_AGAIN:
+                    self.sim.read_again(obj)
                 continue
             read.append(obj)
             tag = reading.tag

@@ -394,6 +394,9 @@ class TagReading:
     rejection: TagRejection | None = None
     replaces: WirelessTag | None = None
     """The older version of the same maker's tag this one replaces (`version_reason`)."""
+    unreadable: bool = False
+    """The content could not be parsed as a tag (corrupt, or not a tag at all): reading
+    it again may give another result, unlike an expired or older tag."""
 
 
 def text_depth(text: str, limit: int = MAX_DEPTH) -> int:
@@ -605,6 +608,8 @@ class WirelessTagManager:
         self._accepted: dict[str, str] = {}
         """Object id → digest of its accepted content (a corrupt read in between teaches
         nothing twice when the good content comes back)."""
+        self.failed_reads: dict[str, int] = {}
+        """Object id → unreadable contents read from it since its last accepted one."""
 
     def is_new(self, object_id: str, raw: Any) -> bool:
         """Whether reading this content would be a new reading (the content differs from
@@ -627,6 +632,9 @@ class WirelessTagManager:
             self.rejections.pop(object_id, None)
             return None
         tag, reason = self.parse(object_id, raw)
+        unreadable = tag is None
+        if unreadable:
+            self.failed_reads[object_id] = self.failed_reads.get(object_id, 0) + 1
         replaces = False
         if tag is not None:
             previous = self.tags.get(object_id)
@@ -637,8 +645,9 @@ class WirelessTagManager:
         if tag is None:
             rejection = TagRejection(object_id, reason)
             self.rejections[object_id] = rejection
-            return TagReading(object_id, None, rejection)
+            return TagReading(object_id, None, rejection, unreadable=unreadable)
         self.rejections.pop(object_id, None)
+        self.failed_reads.pop(object_id, None)
         replaced = self.tags.get(object_id) if replaces else None
         self.tags[object_id] = tag
         self._accepted[object_id] = digest
@@ -692,6 +701,7 @@ class WirelessTagManager:
             "tags": {k: v.model_dump(mode="json") for k, v in self.tags.items()},
             "rejections": {k: v.reason for k, v in self.rejections.items()},
             "accepted": dict(self._accepted),
+            "failed_reads": dict(self.failed_reads),
         }
 
     def load_data(self, data: dict[str, Any]) -> None:
@@ -699,3 +709,4 @@ class WirelessTagManager:
         self.tags = {k: WirelessTag.model_validate(v) for k, v in dict(data["tags"]).items()}
         self.rejections = {k: TagRejection(k, v) for k, v in dict(data["rejections"]).items()}
         self._accepted = dict(data.get("accepted", {}))
+        self.failed_reads = {k: int(v) for k, v in dict(data.get("failed_reads", {})).items()}

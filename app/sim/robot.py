@@ -13,7 +13,9 @@ when no frontier is reachable. When the robot senses farther than it reads tags
 (`sense_radius` > `tag_radius`), an object seen whose tag was never in reading range is
 unexplored too: its tag may teach goals, so exploring also heads for the closest cell
 within `tag_radius` of it (without this, a robot that sees the whole room from its door
-called the map explored and never learned what the objects in it were for).
+called the map explored and never learned what the objects in it were for). A tag that
+could not be read (corrupt content, table 3-1) makes its object unread again in the same
+way (`read_again`), so the robot comes back to read it before it calls the map explored.
 """
 
 from __future__ import annotations
@@ -38,7 +40,8 @@ class RobotMemory:
         self.tag_radius = tag_radius
         """None: every object seen counts as read (its tag was in range when it was seen)."""
         self.unread: set[str] = set()
-        """Objects seen whose tag was never in reading range (module docstring)."""
+        """Objects seen whose tag was never in reading range, or could not be read when it
+        was (`read_again`; module docstring)."""
         self.terrain = [bytearray(width) for _ in range(height)]
         self.objects: dict[str, Cell] = {}
         """Object id → the cell it was last seen on (objects taken or used are forgotten)."""
@@ -90,6 +93,12 @@ class RobotMemory:
     def tags_in_range(self, objects: Iterable[str]) -> None:
         """These objects' tags are in reading range now: they are unread no more."""
         self.unread.difference_update(objects)
+
+    def read_again(self, obj: str) -> None:
+        """The object's tag could not be read: it is unread again, so exploring goes back
+        within reading range of it (`path_to_frontier`) until it is read."""
+        if obj in self.objects:
+            self.unread.add(obj)
 
     def forget(self, obj: str) -> None:
         """The object left the floor (picked up or used up): its cell is floor again."""
@@ -176,8 +185,9 @@ class RobotMemory:
         key = (start, self.unknown, frozenset(self.objects.values()), frozenset(self.unread))
         if self._frontier is None or self._frontier[0] != key:
             goal = self.is_frontier
-            if self.unread and self.tag_radius is not None:
-                radius, unread = self.tag_radius, [self.objects[o] for o in self.unread]
+            if self.unread:
+                radius = self.sense_radius if self.tag_radius is None else self.tag_radius
+                unread = [self.objects[o] for o in self.unread]
 
                 def goal(cell: Cell) -> bool:
                     return self.is_frontier(cell) or any(

@@ -336,6 +336,11 @@ class GridWorld:
         """The raw wireless-tag content of an object (None when it has no tag)."""
         return self.objects[obj].spec.tag
 
+    def read_again(self, obj: str) -> None:
+        """The robot could not read the object's tag: exploring is not over until it has
+        been within reading range of it again (`RobotMemory.read_again`)."""
+        self.memory.read_again(obj)
+
     def markers(self) -> dict[str, str]:
         return {i: o.spec.marker for i, o in self.objects.items()}
 

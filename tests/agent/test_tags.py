@@ -128,3 +128,29 @@ def test_read_when_or_entry_too_long_or_malformed_then_rejected_with_reason() ->
         reading = WirelessTagManager().read("plant", _door(preconditions))
         assert reading is not None and reading.tag is None, name
         assert reading.rejection is not None and reason in reading.rejection.reason, name
+
+
+def test_read_when_content_unreadable_then_counted_until_a_good_read_and_kept_in_snapshot() -> None:
+    """Each unreadable content of one tag counts (what sends the robot back to read it,
+    `agent.READS_AGAIN`); the good content clears the count; snapshots keep it."""
+    manager = WirelessTagManager()
+    good = json.dumps(tag())
+    for n, corrupt in enumerate((good[:40] + "\xff", good[:9], '{"id": 3}'), start=1):
+        reading = manager.read("plant", corrupt)
+        assert reading is not None and reading.tag is None and reading.unreadable
+        assert manager.failed_reads == {"plant": n}
+    again = WirelessTagManager()
+    again.load_data(json.loads(json.dumps(manager.to_data())))
+    assert again.failed_reads == {"plant": 3}
+    reading = again.read("plant", good)
+    assert reading is not None and reading.tag is not None and not reading.unreadable
+    assert again.failed_reads == {}
+
+
+def test_read_when_tag_expired_or_not_newer_then_rejected_but_not_unreadable() -> None:
+    """Reading an expired tag again reads the same: no reason to go back for it."""
+    manager = WirelessTagManager()
+    expired = tag(metadata={"expires": "2000-01-01T00:00:00Z"})
+    reading = manager.read("plant", expired)
+    assert reading is not None and reading.tag is None and reading.rejection is not None
+    assert not reading.unreadable and manager.failed_reads == {}

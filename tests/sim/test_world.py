@@ -278,3 +278,37 @@ def test_memory_when_snapshotted_then_unread_objects_kept() -> None:
     again = world(SEALED, (ObjectSpec("coin", "Coin", cell=(7, 1)),), sense_radius=5, tag_radius=1)
     again.load_data(w.to_data())
     assert again.memory.unread == {"coin"}
+
+
+@pytest.mark.parametrize("tag_radius", [1, 5])
+def test_explore_when_tag_read_again_after_map_explored_then_goes_back_within_reading_range(
+    tag_radius: int,
+) -> None:
+    """A tag that could not be read (`read_again`) is unexplored again even when every
+    cell is known, also when tags are read as far as the robot senses."""
+    w = world(
+        ROOMY, (ObjectSpec("lamp", "Lamp", cell=(10, 8)),), sense_radius=2, tag_radius=tag_radius
+    )
+    w.reset(0)
+    explore(w)
+    assert not w.state().unexplored and w.memory.unknown == 0
+    w.step(Action(ActionType.GO_TO, "Lamp"))
+    far = w.state()
+    while chebyshev(far.robot, (10, 8)) <= tag_radius:  # walk away from it first
+        w.robot = (1, 1)
+        far = w.state()
+    w.read_again("lamp")
+    assert w.state().unexplored and w.memory.unread == {"lamp"}
+    steps = explore(w)
+    assert 0 < steps < 40
+    assert chebyshev(w.state().robot, (10, 8)) <= tag_radius
+    assert "lamp" in w.state().in_tag_range
+    assert not w.state().unexplored and w.memory.unread == set()
+
+
+def test_read_again_when_object_never_seen_then_nothing_changes() -> None:
+    w = world(ROOMY, (ObjectSpec("lamp", "Lamp", cell=(10, 8)),), sense_radius=2)
+    w.reset(0)
+    w.read_again("lamp")
+    w.read_again("no such object")
+    assert w.memory.unread == set()
