@@ -952,7 +952,7 @@ def _compiled_plan(
     if params.gamma == 0 and (spread_on.any() or conflict_on.any()):
         check_gamma(params)
     return ArrayPlan(
-        names=active.pool.names,
+        names=pool.names,
         external=external,
         environment=env,
         environment_on=env_on,
@@ -1294,7 +1294,6 @@ def spread_arrays(
     """
     active: ActiveState = view.arrays
     pool, con = active.pool, active.pool.conflictor
-    family = pool.spread_family
     previous = activation_array(pool, activation)
     compiled = None if params.gamma == 0 else _compiled_inputs(active, view.goals, params, options)
     if compiled is not None:
@@ -1338,38 +1337,18 @@ def spread_arrays(
     plan = plan_arrays(view, params, options)
     names = plan.names
     if kernels.available():
-        new, taken = kernels.iterate(
-            previous,
-            plan.external,
-            family.source,
-            family.target,
-            plan.spread_weight,
-            pool.pair_source,
-            pool.pair_target,
-            plan.pair_coefficient,
-            plan.pair_mutual,
-            options.maes_conflicts,
-            options.conflict_limit is ConflictLimit.LINK,
-            con.source,
-            con.target,
-            plan.link_coefficient,
-            plan.conflict_on,
-            pool.conflict_pair,
-            options.negative is Negative.CLAMP,
-            options.normalise,
-            params.pi,
-        )
+        new, taken = compiled_iteration(pool, plan, previous, params, options)
         return SpreadStep(
             activation=ArrayActivation(pool, new),
             contributions=_Contributions(lambda: plan, pool, previous, taken),
         )
     new = previous + plan.external
-    family = active.pool.spread_family
+    family = pool.spread_family
     if len(family.source):
         new += _sums(family.target, plan.spread_weight * previous[family.source], len(names))
-    taken = _taken(active.pool, plan, previous, options)
+    taken = _taken(pool, plan, previous, options)
     if len(taken):
-        new -= _sums(active.pool.pair_target, taken, len(names))
+        new -= _sums(pool.pair_target, taken, len(names))
     if options.negative is Negative.CLAMP:
         new = np.maximum(new, 0.0)
     if options.normalise and len(new):
@@ -1377,9 +1356,38 @@ def spread_arrays(
         if total > 0:
             new = new * (params.pi * len(new) / total)
     return SpreadStep(
-        activation=ArrayActivation(active.pool, new),
-        contributions=_Contributions(lambda: plan, active.pool, previous, taken),
+        activation=ArrayActivation(pool, new),
+        contributions=_Contributions(lambda: plan, pool, previous, taken),
     )
+
+
+def compiled_iteration(
+    pool: LinkPool, plan: ArrayPlan, previous: Floats, params: Parameters, options: MaesOptions
+) -> tuple[Floats, Floats]:
+    """`kernels.iterate` on a plan's arrays: (new activation, taken per pair)."""
+    family, con = pool.spread_family, pool.conflictor
+    result: tuple[Floats, Floats] = kernels.iterate(
+        previous,
+        plan.external,
+        family.source,
+        family.target,
+        plan.spread_weight,
+        pool.pair_source,
+        pool.pair_target,
+        plan.pair_coefficient,
+        plan.pair_mutual,
+        options.maes_conflicts,
+        options.conflict_limit is ConflictLimit.LINK,
+        con.source,
+        con.target,
+        plan.link_coefficient,
+        plan.conflict_on,
+        pool.conflict_pair,
+        options.negative is Negative.CLAMP,
+        options.normalise,
+        params.pi,
+    )
+    return result
 
 
 def _taken(pool: LinkPool, plan: ArrayPlan, previous: Floats, options: MaesOptions) -> Floats:

@@ -50,7 +50,12 @@ _loaded: list[ModuleType | None] = []
 _lock = threading.Lock()
 
 
+_NAMES = ("activate", "plan", "iterate", "step", "above", "best")
+
+
 def _loops() -> ModuleType | None:
+    """`app.engine.loops` once imported; from then on this module's names are the
+    compiled loops themselves (a call pays numba's dispatch only, not a wrapper's)."""
     if not _loaded:
         with _lock:
             if not _loaded:
@@ -59,6 +64,7 @@ def _loops() -> ModuleType | None:
                     from app.engine import loops
 
                     module = loops
+                    globals().update({name: getattr(loops, name) for name in _NAMES})
                 except ImportError:  # pragma: no cover - numba is a dependency
                     pass
                 _loaded.append(module)
@@ -88,11 +94,12 @@ def compiled() -> list[str]:
     module = _loops() if _loaded else None
     if module is None:
         return []
-    names = ("activate", "plan", "iterate", "step", "above", "best")
-    return [name for name in names if getattr(module, name).signatures]
+    return [name for name in _NAMES if getattr(module, name).signatures]
 
 
 def _call(name: str) -> Any:
+    """Until `_loops` has run: load the loops, then call the compiled one."""
+
     def call(*args: Any) -> Any:
         return getattr(_loops(), name)(*args)
 

@@ -29,6 +29,35 @@ def activate(true_index, slots, pre_owner, pre_prop, pre_rows):
 
 
 @njit(cache=True, nogil=True)
+def _goal_on(truth, goal_prop, goal_protected, r):
+    """A goal row gives input while its goal is false, a protected-goal row while it is
+    true."""
+    return truth[goal_prop[r]] == goal_protected[r]
+
+
+@njit(cache=True, nogil=True)
+def _external(  # noqa: PLR0917 - numba takes positional arrays
+    truth,
+    count,
+    pre_owner,
+    pre_prop,
+    environment,
+    goal_receiver,
+    goal_amount,
+    goal_prop,
+    goal_protected,
+):
+    """e per behaviour: Σ environment X → A over its true precondition rows, then the goal
+    rows that give input (`_goal_on`), in row order."""
+    external = np.zeros(count)
+    for r in range(pre_prop.shape[0]):
+        external[pre_owner[r]] += environment[r] * truth[pre_prop[r]]
+    for r in range(goal_prop.shape[0]):
+        external[goal_receiver[r]] += goal_amount[r] * _goal_on(truth, goal_prop, goal_protected, r)
+    return external
+
+
+@njit(cache=True, nogil=True)
 def _pairs(truth, con_prop, con_coefficient, conflict_pair, pair_reverse):
     """Per conflictor row whether it is active (its proposition true); per pair Σ of its
     active rows' coefficients, active, mutual (its reverse pair active too)."""
@@ -72,29 +101,34 @@ def plan(  # noqa: PLR0917 - numba takes positional arrays
     while the goal is false and protected-goal links while it is true, a predecessor
     row while its proposition is false (its mirrored successor row also from an
     executable source), and the conflictor rows and pairs of `_pairs`."""
-    count = executable.shape[0]
+    external = _external(
+        truth,
+        executable.shape[0],
+        pre_owner,
+        pre_prop,
+        environment,
+        goal_receiver,
+        goal_amount,
+        goal_prop,
+        goal_protected,
+    )
     rows = pre_prop.shape[0]
-    external = np.zeros(count)
     env = np.empty(rows)
     env_on = np.empty(rows, np.bool_)
     for r in range(rows):
-        on = truth[pre_prop[r]]
-        env_on[r] = on
-        env[r] = environment[r] * on
-        external[pre_owner[r]] += env[r]
+        env_on[r] = truth[pre_prop[r]]
+        env[r] = environment[r] * env_on[r]
     goal_on = np.empty(goal_prop.shape[0], np.bool_)
     for r in range(goal_prop.shape[0]):
-        on = truth[goal_prop[r]] == goal_protected[r]
-        goal_on[r] = on
-        external[goal_receiver[r]] += goal_amount[r] * on
+        goal_on[r] = _goal_on(truth, goal_prop, goal_protected, r)
     split = pred_prop.shape[0]
     spread_on = np.empty(2 * split, np.bool_)
     spread_weight = np.empty(2 * split)
     for i in range(split):
         on = not truth[pred_prop[i]]
+        back = on and executable[pred_target[i]]
         spread_on[i] = on
         spread_weight[i] = spread_coefficient[i] * on
-        back = on and executable[pred_target[i]]
         spread_on[split + i] = back
         spread_weight[split + i] = spread_coefficient[split + i] * back
     conflict_on, pair_coefficient, pair_active, mutual = _pairs(
@@ -292,11 +326,17 @@ def step(  # noqa: PLR0917 - numba takes positional arrays
     pair), the same sums in the same order. A successor row is its predecessor row
     turned round (`arrays._mirror`), so both are read from the predecessor links."""
     count = executable.shape[0]
-    external = np.zeros(count)
-    for r in range(pre_prop.shape[0]):
-        external[pre_owner[r]] += environment[r] * truth[pre_prop[r]]
-    for r in range(goal_prop.shape[0]):
-        external[goal_receiver[r]] += goal_amount[r] * (truth[goal_prop[r]] == goal_protected[r])
+    external = _external(
+        truth,
+        count,
+        pre_owner,
+        pre_prop,
+        environment,
+        goal_receiver,
+        goal_amount,
+        goal_prop,
+        goal_protected,
+    )
     new = previous + external
     spread = np.zeros(count)
     split = pred_prop.shape[0]

@@ -18,6 +18,7 @@ from app.engine.arrays import (
     ArrayActivation,
     best_executable,
     candidates,
+    compiled_iteration,
     plan_arrays,
     spread_arrays,
 )
@@ -29,6 +30,13 @@ from tests.engine.test_benchmark_networks import load_benchmark
 bench = load_benchmark()
 
 pytestmark = pytest.mark.skipif(not kernels.available(), reason="numba is not installed")
+
+OPTION_SETS = [
+    {},
+    {"negative_activation": "clamp", "conflict_limit": "link"},
+    {"conflict_rule": "plain", "normalise": False, "conflictor_n": "all"},
+]
+"""The engine's default, Maes' clamp and per-link limit, and the plain rule unnormalised."""
 
 PLAN_FIELDS = (
     "external",
@@ -59,14 +67,7 @@ def _engine(
     return engine, bench.fresh_states(network, 4, 5)
 
 
-@pytest.mark.parametrize(
-    "options",
-    [
-        {},
-        {"negative_activation": "clamp", "conflict_limit": "link"},
-        {"conflict_rule": "plain", "normalise": False, "conflictor_n": "all"},
-    ],
-)
+@pytest.mark.parametrize("options", OPTION_SETS)
 def test_plan_and_iteration_when_compiled_then_equal_to_array_operations(
     options: dict[str, object],
 ) -> None:
@@ -103,14 +104,7 @@ def test_plan_and_iteration_when_compiled_then_equal_to_array_operations(
         )
 
 
-@pytest.mark.parametrize(
-    "options",
-    [
-        {},
-        {"negative_activation": "clamp", "conflict_limit": "link"},
-        {"conflict_rule": "plain", "normalise": False, "conflictor_n": "all"},
-    ],
-)
+@pytest.mark.parametrize("options", OPTION_SETS)
 def test_step_when_plan_kept_inside_then_equal_to_iterate_on_the_plan_bit_for_bit(
     options: dict[str, object],
 ) -> None:
@@ -125,28 +119,7 @@ def test_step_when_plan_kept_inside_then_equal_to_iterate_on_the_plan_bit_for_bi
         previous = rng.normal(0.0, 30.0, len(pool.names))
         stepped = spread_arrays(view, ArrayActivation(pool, previous), params, opts)
         plan = plan_arrays(view, params, opts)
-        family, con = pool.spread_family, pool.conflictor
-        new, taken = kernels.iterate(
-            previous,
-            plan.external,
-            family.source,
-            family.target,
-            plan.spread_weight,
-            pool.pair_source,
-            pool.pair_target,
-            plan.pair_coefficient,
-            plan.pair_mutual,
-            opts.maes_conflicts,
-            opts.conflict_limit.value == "link",
-            con.source,
-            con.target,
-            plan.link_coefficient,
-            plan.conflict_on,
-            pool.conflict_pair,
-            opts.negative.value == "clamp",
-            opts.normalise,
-            params.pi,
-        )
+        new, taken = compiled_iteration(pool, plan, previous, params, opts)
         assert np.array_equal(stepped.activation.array, new)
         assert np.array_equal(stepped.contributions._taken, taken)
         assert np.count_nonzero(taken) > 0
